@@ -1,0 +1,15 @@
+# deflect::campaign — composes every other library; owns the `deflect` executable.
+file(GLOB_RECURSE DEFLECT_CAMPAIGN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+list(FILTER DEFLECT_CAMPAIGN_SOURCES EXCLUDE REGEX ".*/src/main\\.cpp$")
+add_library(deflect_campaign ${DEFLECT_CAMPAIGN_SOURCES})
+add_library(deflect::campaign ALIAS deflect_campaign)
+target_include_directories(deflect_campaign PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(deflect_campaign
+  PUBLIC deflect::solver deflect::sampling deflect::surrogate deflect::extrapolate deflect::db
+         CLI11::CLI11 nlohmann_json::nlohmann_json
+  PRIVATE deflect_version deflect_warnings)
+
+add_executable(deflect src/main.cpp)
+target_link_libraries(deflect PRIVATE deflect_campaign deflect_version deflect_warnings)
+# The executable sits at the top of the build tree so the README's commands stay short.
+set_target_properties(deflect PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs every Debian package that deflect's build, tests and benchmarks need.
+# Idempotent: apt-get skips what is already installed.
+set -euo pipefail
+export DEBIAN_FRONTEND=noninteractive
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+
+BUILD_PACKAGES=(
+  build-essential cmake pkg-config git
+  libeigen3-dev
+  libopenmpi-dev openmpi-bin
+  libhdf5-openmpi-dev
+  nlohmann-json3-dev
+  libsqlite3-dev sqlite3
+  catch2
+  libcli11-dev
+  libnanoflann-dev
+  libtinyobjloader-dev
+)
+# Reference implementations used by the fixture generator and the HDF5 readers in tests.
+REFERENCE_PACKAGES=(python3-numpy python3-scipy python3-sklearn python3-h5py)
+
+missing=()
+for p in "${BUILD_PACKAGES[@]}" "${REFERENCE_PACKAGES[@]}" ${DEFLECT_EXTRA_PACKAGES:-}; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ "${#missing[@]}" -gt 0 ]; then
+  echo "install-deps: installing ${missing[*]}"
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+else
+  echo "install-deps: all packages present"
+fi

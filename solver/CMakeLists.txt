@@ -1,0 +1,11 @@
+# deflect::solver — the embedded SPH impact solver. A leaf library: it includes no other deflect library.
+file(GLOB_RECURSE DEFLECT_SOLVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(deflect_solver ${DEFLECT_SOLVER_SOURCES})
+add_library(deflect::solver ALIAS deflect_solver)
+target_include_directories(deflect_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(deflect_solver SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(deflect_solver
+  PUBLIC MPI::MPI_C Eigen3::Eigen nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES}
+  PRIVATE nanoflann_headers tinyobjloader::tinyobjloader deflect_version deflect_warnings)
+target_compile_definitions(deflect_solver PUBLIC ${HDF5_DEFINITIONS} ${HDF5_C_DEFINITIONS})

@@ -1,0 +1,55 @@
+#pragma once
+// Reading JSON configs so that every error names the file, the JSON pointer and what was
+// expected, and unknown keys are refused instead of silently ignored.
+#include <nlohmann/json.hpp>
+
+#include <initializer_list>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace deflect::solver {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A view of one JSON object inside a config file. Reads are checked; `finish()` rejects keys that
+/// no read asked for.
+class ConfigSection {
+ public:
+  ConfigSection(const nlohmann::json& node, std::string file, std::string pointer);
+
+  const std::string& file() const { return file_; }
+  const std::string& pointer() const { return pointer_; }
+  bool has(const std::string& key) const;
+
+  double number(const std::string& key, double fallback, double min, double max, bool min_inclusive = true);
+  double number(const std::string& key, double min, double max, bool min_inclusive = true);  // required
+  long integer(const std::string& key, long fallback, long min, long max);
+  bool boolean(const std::string& key, bool fallback);
+  std::string choice(const std::string& key, const std::string& fallback, const std::vector<std::string>& allowed);
+  std::string text(const std::string& key, const std::string& fallback);
+  std::vector<double> vector3(const std::string& key, const std::vector<double>& fallback);
+  ConfigSection section(const std::string& key);  // empty object when absent
+  const nlohmann::json& raw(const std::string& key);
+
+  /// Throws if the object holds keys that were never read ("_comment"-style keys starting with '_' are allowed).
+  void finish() const;
+
+  [[noreturn]] void fail(const std::string& key, const std::string& expected) const;
+
+ private:
+  const nlohmann::json* node_;
+  std::string file_;
+  std::string pointer_;
+  std::vector<std::string> read_keys_;
+  const nlohmann::json* lookup(const std::string& key);
+};
+
+/// Parses a JSON file; a syntax error names the file, line and column.
+nlohmann::json read_json_file(const std::string& path);
+
+}  // namespace deflect::solver

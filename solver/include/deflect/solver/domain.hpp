@@ -1,0 +1,90 @@
+#pragma once
+// All of deflect's MPI lives here: the recursive-bisection partition, particle migration, the
+// ghost halo (neighbouring ranks and periodic images alike) and global reductions. Physics code
+// sees owned particles in [0, n_owned) and ghosts after them, and never calls MPI.
+#include "deflect/solver/particles.hpp"
+
+#include <mpi.h>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace deflect::solver {
+
+struct BoundaryBox {
+  std::array<bool, 3> periodic{false, false, false};
+  Vec3 lower = Vec3::Zero();  // [m], meaningful on periodic axes
+  Vec3 upper = Vec3::Zero();  // [m]
+  bool any_periodic() const { return periodic[0] || periodic[1] || periodic[2]; }
+};
+
+class Domain {
+ public:
+  Domain(MPI_Comm comm, BoundaryBox box);
+
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+  MPI_Comm comm() const { return comm_; }
+  const BoundaryBox& box() const { return box_; }
+
+  /// Re-partitions owned particles by recursive coordinate bisection (equal counts), migrates
+  /// them, and orders each rank's particles along a Morton curve. Drops ghosts. Collective.
+  void balance(ParticleStore& store);
+
+  /// Maps owned positions on periodic axes back into the box.
+  void wrap_periodic(ParticleStore& store) const;
+
+  /// Builds the halo: every particle within reach of another rank's owned particles (or of its
+  /// own periodic images) is copied as a ghost, with all ghost-role fields. `kernel_extent`
+  /// times the larger h of a pair is the reach. Collective.
+  void build_ghosts(ParticleStore& store, double kernel_extent);
+
+  /// Re-sends the listed fields to the ghosts of the last build_ghosts (same particles, same
+  /// order, positions shifted by the same periodic image). Collective.
+  template <class... Fields>
+  void update_ghosts(ParticleStore& store) {
+    std::vector<FieldCopier> copiers{make_copier<Fields>()...};
+    exchange(store, copiers);
+  }
+
+  double min(double local) const;
+  double max(double local) const;
+  double sum(double local) const;
+  std::int64_t sum(std::int64_t local) const;
+  Vec3 sum(const Vec3& local) const;
+  std::vector<double> sum(const std::vector<double>& local) const;
+
+  /// Number of particles received as ghosts in the last build (for statistics).
+  std::size_t ghost_count() const { return ghost_sources_total_; }
+
+ private:
+  struct FieldCopier {
+    std::size_t bytes;
+    bool is_position;
+    void* (*column)(ParticleStore&);  // points to the first element of the field's vector
+  };
+  template <class F>
+  static FieldCopier make_copier() {
+    return {sizeof(typename F::type), std::is_same_v<F, field::Position>,
+            [](ParticleStore& s) -> void* { return s.get<F>().data(); }};
+  }
+  void exchange(ParticleStore& store, const std::vector<FieldCopier>& copiers);
+  std::vector<FieldCopier> ghost_field_copiers() const;
+  std::vector<FieldCopier> state_field_copiers() const;
+  void migrate(ParticleStore& store, const std::vector<int>& destination);
+  void sort_along_morton_curve(ParticleStore& store) const;
+
+  MPI_Comm comm_;
+  int rank_ = 0;
+  int size_ = 1;
+  BoundaryBox box_;
+
+  // The halo plan of the last build_ghosts.
+  std::vector<std::vector<std::uint32_t>> send_index_;  // per destination rank
+  std::vector<std::vector<Vec3>> send_shift_;           // periodic image shift per sent particle
+  std::vector<int> recv_count_;                         // per source rank
+  std::size_t ghost_sources_total_ = 0;
+};
+
+}  // namespace deflect::solver

@@ -1,0 +1,123 @@
+#pragma once
+// One particle store of named structure-of-arrays fields. Every per-particle quantity of every
+// physics package lives here; each field declares its unit and its communication roles, so the
+// halo, the load balancer, the output and the checkpoint know what to move without being told.
+//
+// Layout: owned particles occupy [0, n_owned), ghosts (copies from other ranks and periodic
+// images) follow in [n_owned, size()). Physics loops never call MPI.
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <tuple>
+#include <vector>
+
+namespace deflect::solver {
+
+using Vec3 = Eigen::Vector3d;
+using SymTensor = std::array<double, 6>;  // xx yy zz xy xz yz
+
+namespace role {
+inline constexpr unsigned ghost = 1u;    // copied owner -> ghost before each derivative evaluation
+inline constexpr unsigned migrate = 2u;  // travels with a particle when it changes rank
+inline constexpr unsigned output = 4u;   // written to snapshots
+inline constexpr unsigned restart = 8u;  // needed to continue a run bit-for-bit
+inline constexpr unsigned state = migrate | restart;
+}  // namespace role
+
+namespace field {
+#define DEFLECT_FIELD(Tag, Type, Name, Unit, Roles)          \
+  struct Tag {                                               \
+    using type = Type;                                       \
+    static constexpr const char* name = Name;                \
+    static constexpr const char* unit = Unit;                \
+    static constexpr unsigned roles = Roles;                 \
+  }
+// Integrated state.
+DEFLECT_FIELD(Position, Vec3, "position", "m", role::ghost | role::state | role::output);
+DEFLECT_FIELD(Velocity, Vec3, "velocity", "m/s", role::ghost | role::state | role::output);
+DEFLECT_FIELD(Mass, double, "mass", "kg", role::ghost | role::state | role::output);
+DEFLECT_FIELD(SmoothingLength, double, "smoothing_length", "m", role::ghost | role::state | role::output);
+DEFLECT_FIELD(Density, double, "density", "kg/m^3", role::ghost | role::state | role::output);
+DEFLECT_FIELD(SpecificEnergy, double, "specific_internal_energy", "J/kg", role::ghost | role::state | role::output);
+DEFLECT_FIELD(MaterialId, std::int32_t, "material_id", "1", role::ghost | role::state | role::output);
+DEFLECT_FIELD(GlobalId, std::int64_t, "id", "1", role::ghost | role::state);
+// Kick state of the leapfrog (values at the half step).
+DEFLECT_FIELD(VelocityHalf, Vec3, "velocity_half", "m/s", role::state);
+DEFLECT_FIELD(SpecificEnergyHalf, double, "specific_internal_energy_half", "J/kg", role::state);
+DEFLECT_FIELD(DensityHalf, double, "density_half", "kg/m^3", role::state);
+// Derived by the EOS stage.
+DEFLECT_FIELD(Pressure, double, "pressure", "Pa", role::ghost | role::output);
+DEFLECT_FIELD(SoundSpeed, double, "sound_speed", "m/s", role::ghost | role::output);
+// Derivatives (owned particles only).
+DEFLECT_FIELD(Acceleration, Vec3, "acceleration", "m/s^2", role::state);
+DEFLECT_FIELD(EnergyRate, double, "specific_energy_rate", "W/kg", role::state);
+DEFLECT_FIELD(DensityRate, double, "density_rate", "kg/m^3/s", role::state);
+DEFLECT_FIELD(VelocityDivergence, double, "velocity_divergence", "1/s", role::output);
+DEFLECT_FIELD(MaxViscousSignal, double, "max_viscous_mu", "m/s", 0u);
+// Solid mechanics (used by the strength, damage and porosity packages).
+DEFLECT_FIELD(DeviatoricStress, SymTensor, "deviatoric_stress", "Pa", role::ghost | role::state | role::output);
+DEFLECT_FIELD(Damage, double, "damage", "1", role::ghost | role::state | role::output);
+DEFLECT_FIELD(Distension, double, "distension", "1", role::ghost | role::state | role::output);
+#undef DEFLECT_FIELD
+}  // namespace field
+
+template <class... Fields>
+class FieldStore {
+ public:
+  template <class F>
+  std::vector<typename F::type>& get() { return std::get<Column<F>>(columns_).data; }
+  template <class F>
+  const std::vector<typename F::type>& get() const { return std::get<Column<F>>(columns_).data; }
+
+  std::size_t n_owned() const { return n_owned_; }
+  std::size_t size() const { return size_; }
+  std::size_t n_ghost() const { return size_ - n_owned_; }
+
+  /// Resizes owned storage and drops all ghosts.
+  void resize_owned(std::size_t n) {
+    n_owned_ = n;
+    set_size(n);
+  }
+  /// Keeps owned particles, makes room for n ghosts after them.
+  void resize_ghosts(std::size_t n) { set_size(n_owned_ + n); }
+
+  /// Calls f(tag) for every field tag, in declaration order.
+  template <class Fn>
+  static void for_each_field(Fn&& fn) { (fn(Fields{}), ...); }
+
+  /// Reorders the owned particles: new index k takes old index order[k]. Drops ghosts.
+  void permute_owned(const std::vector<std::size_t>& order) {
+    resize_ghosts(0);
+    for_each_field([&](auto tag) {
+      auto& column = get<decltype(tag)>();
+      std::vector<typename decltype(tag)::type> reordered(order.size());
+      for (std::size_t k = 0; k < order.size(); ++k) reordered[k] = column[order[k]];
+      column = std::move(reordered);
+    });
+    n_owned_ = size_ = order.size();
+  }
+
+ private:
+  // One column per tag: tags, not value types, index the tuple, so many double fields coexist.
+  template <class F>
+  struct Column {
+    std::vector<typename F::type> data;
+  };
+  void set_size(std::size_t n) {
+    size_ = n;
+    for_each_field([&](auto tag) { get<decltype(tag)>().resize(n); });
+  }
+
+  std::tuple<Column<Fields>...> columns_;
+  std::size_t n_owned_ = 0;
+  std::size_t size_ = 0;
+};
+
+using ParticleStore = FieldStore<
+    field::Position, field::Velocity, field::Mass, field::SmoothingLength, field::Density, field::SpecificEnergy,
+    field::MaterialId, field::GlobalId, field::VelocityHalf, field::SpecificEnergyHalf, field::DensityHalf,
+    field::Pressure, field::SoundSpeed, field::Acceleration, field::EnergyRate, field::DensityRate,
+    field::VelocityDivergence, field::MaxViscousSignal, field::DeviatoricStress, field::Damage, field::Distension>;
+
+}  // namespace deflect::solver

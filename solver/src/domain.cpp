@@ -1,0 +1,380 @@
+#include "deflect/solver/domain.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+
+namespace deflect::solver {
+
+namespace {
+
+/// Squared distance from a point to an axis-aligned box (0 inside).
+double squared_distance_to_box(const Vec3& x, const Vec3& lo, const Vec3& hi) {
+  double d2 = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    const double d = std::max({lo[a] - x[a], 0.0, x[a] - hi[a]});
+    d2 += d * d;
+  }
+  return d2;
+}
+
+std::uint64_t spread_bits(std::uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+
+}  // namespace
+
+Domain::Domain(MPI_Comm comm, BoundaryBox box) : comm_(comm), box_(box) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+  for (int a = 0; a < 3; ++a) {
+    if (box_.periodic[a] && !(box_.upper[a] > box_.lower[a])) {
+      throw std::invalid_argument("periodic axis needs upper > lower");
+    }
+  }
+}
+
+double Domain::min(double local) const {
+  double global = 0;
+  MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MIN, comm_);
+  return global;
+}
+double Domain::max(double local) const {
+  double global = 0;
+  MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  return global;
+}
+double Domain::sum(double local) const {
+  double global = 0;
+  MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  return global;
+}
+std::int64_t Domain::sum(std::int64_t local) const {
+  long long in = local, out = 0;
+  MPI_Allreduce(&in, &out, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+  return out;
+}
+Vec3 Domain::sum(const Vec3& local) const {
+  Vec3 global;
+  MPI_Allreduce(local.data(), global.data(), 3, MPI_DOUBLE, MPI_SUM, comm_);
+  return global;
+}
+std::vector<double> Domain::sum(const std::vector<double>& local) const {
+  std::vector<double> global(local.size());
+  MPI_Allreduce(local.data(), global.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm_);
+  return global;
+}
+
+void Domain::wrap_periodic(ParticleStore& store) const {
+  auto& x = store.get<field::Position>();
+  for (std::size_t i = 0; i < store.n_owned(); ++i) {
+    for (int a = 0; a < 3; ++a) {
+      if (!box_.periodic[a]) continue;
+      const double length = box_.upper[a] - box_.lower[a];
+      while (x[i][a] < box_.lower[a]) x[i][a] += length;
+      while (x[i][a] >= box_.upper[a]) x[i][a] -= length;
+    }
+  }
+}
+
+std::vector<Domain::FieldCopier> Domain::ghost_field_copiers() const {
+  std::vector<FieldCopier> copiers;
+  ParticleStore::for_each_field([&](auto tag) {
+    using F = decltype(tag);
+    if (F::roles & role::ghost) copiers.push_back(make_copier<F>());
+  });
+  return copiers;
+}
+
+std::vector<Domain::FieldCopier> Domain::state_field_copiers() const {
+  std::vector<FieldCopier> copiers;
+  ParticleStore::for_each_field([&](auto tag) {
+    using F = decltype(tag);
+    if (F::roles & role::migrate) copiers.push_back(make_copier<F>());
+  });
+  return copiers;
+}
+
+void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
+  store.resize_ghosts(0);
+  const std::size_t n = store.n_owned();
+  const auto& x = store.get<field::Position>();
+  const auto& h = store.get<field::SmoothingLength>();
+
+  // Each rank publishes two boxes: the bounding box of its owned particles, and the bounding box
+  // of their kernel supports (x_j +- extent h_j). Particle i is needed on rank d when i's own
+  // support reaches d's particles, or when i lies inside some support of d's particles; the two
+  // boxes test both conservatively without a global h_max, which would copy the whole domain
+  // whenever one particle has a large h (a blast's hot, rarefied centre).
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  std::array<double, 12> mine{inf, inf, inf, -inf, -inf, -inf, inf, inf, inf, -inf, -inf, -inf};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double reach = kernel_extent * h[i];
+    for (int a = 0; a < 3; ++a) {
+      mine[a] = std::min(mine[a], x[i][a]);
+      mine[3 + a] = std::max(mine[3 + a], x[i][a]);
+      mine[6 + a] = std::min(mine[6 + a], x[i][a] - reach);
+      mine[9 + a] = std::max(mine[9 + a], x[i][a] + reach);
+    }
+  }
+  std::vector<double> all(12 * static_cast<std::size_t>(size_));
+  MPI_Allgather(mine.data(), 12, MPI_DOUBLE, all.data(), 12, MPI_DOUBLE, comm_);
+
+  // Periodic images to try: each periodic axis contributes {-L, 0, +L}.
+  std::vector<Vec3> shifts{Vec3::Zero()};
+  for (int a = 0; a < 3; ++a) {
+    if (!box_.periodic[a]) continue;
+    const double length = box_.upper[a] - box_.lower[a];
+    std::vector<Vec3> extended;
+    for (const auto& s : shifts) {
+      for (double k : {-1.0, 0.0, 1.0}) {
+        Vec3 t = s;
+        t[a] += k * length;
+        extended.push_back(t);
+      }
+    }
+    shifts = std::move(extended);
+  }
+
+  send_index_.assign(size_, {});
+  send_shift_.assign(size_, {});
+  for (int dest = 0; dest < size_; ++dest) {
+    const double* b = &all[12 * static_cast<std::size_t>(dest)];
+    if (b[0] > b[3]) continue;  // that rank owns nothing
+    const Vec3 lo(b[0], b[1], b[2]), hi(b[3], b[4], b[5]);
+    const Vec3 support_lo(b[6], b[7], b[8]), support_hi(b[9], b[10], b[11]);
+    for (const auto& shift : shifts) {
+      if (dest == rank_ && shift.isZero()) continue;
+      for (std::size_t i = 0; i < n; ++i) {
+        const Vec3 xi = x[i] + shift;
+        const double reach = kernel_extent * h[i];
+        const bool reaches_them = squared_distance_to_box(xi, lo, hi) < reach * reach;
+        const bool inside_their_support = squared_distance_to_box(xi, support_lo, support_hi) == 0.0;
+        if (reaches_them || inside_their_support) {
+          send_index_[dest].push_back(static_cast<std::uint32_t>(i));
+          send_shift_[dest].push_back(shift);
+        }
+      }
+    }
+  }
+
+  std::vector<int> send_count(size_);
+  for (int r = 0; r < size_; ++r) send_count[r] = static_cast<int>(send_index_[r].size());
+  recv_count_.assign(size_, 0);
+  MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count_.data(), 1, MPI_INT, comm_);
+  ghost_sources_total_ = std::accumulate(recv_count_.begin(), recv_count_.end(), std::size_t{0});
+  store.resize_ghosts(ghost_sources_total_);
+  exchange(store, ghost_field_copiers());
+}
+
+void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copiers) {
+  std::size_t record = 0;
+  for (const auto& c : copiers) record += c.bytes;
+
+  std::vector<int> send_bytes(size_), send_offset(size_), recv_bytes(size_), recv_offset(size_);
+  std::size_t total_send = 0, total_recv = 0;
+  for (int r = 0; r < size_; ++r) {
+    send_offset[r] = static_cast<int>(total_send);
+    send_bytes[r] = static_cast<int>(send_index_[r].size() * record);
+    total_send += send_bytes[r];
+    recv_offset[r] = static_cast<int>(total_recv);
+    recv_bytes[r] = static_cast<int>(recv_count_[r] * record);
+    total_recv += recv_bytes[r];
+  }
+  std::vector<char> send_buffer(total_send), recv_buffer(total_recv);
+  char* out = send_buffer.data();
+  for (int r = 0; r < size_; ++r) {
+    for (std::size_t k = 0; k < send_index_[r].size(); ++k) {
+      const std::size_t i = send_index_[r][k];
+      for (const auto& c : copiers) {
+        const char* source = static_cast<const char*>(c.column(store)) + i * c.bytes;
+        if (c.is_position) {
+          const Vec3 shifted = *reinterpret_cast<const Vec3*>(source) + send_shift_[r][k];
+          std::memcpy(out, shifted.data(), c.bytes);
+        } else {
+          std::memcpy(out, source, c.bytes);
+        }
+        out += c.bytes;
+      }
+    }
+  }
+  MPI_Alltoallv(send_buffer.data(), send_bytes.data(), send_offset.data(), MPI_BYTE, recv_buffer.data(),
+                recv_bytes.data(), recv_offset.data(), MPI_BYTE, comm_);
+  const char* in = recv_buffer.data();
+  std::size_t ghost = store.n_owned();
+  for (std::size_t k = 0; k < ghost_sources_total_; ++k, ++ghost) {
+    for (const auto& c : copiers) {
+      std::memcpy(static_cast<char*>(c.column(store)) + ghost * c.bytes, in, c.bytes);
+      in += c.bytes;
+    }
+  }
+}
+
+void Domain::migrate(ParticleStore& store, const std::vector<int>& destination) {
+  const auto copiers = state_field_copiers();
+  std::size_t record = 0;
+  for (const auto& c : copiers) record += c.bytes;
+  const std::size_t n = store.n_owned();
+
+  std::vector<int> send_count(size_, 0), recv_count(size_, 0);
+  for (std::size_t i = 0; i < n; ++i) ++send_count[destination[i]];
+  MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, comm_);
+
+  std::vector<int> send_bytes(size_), send_offset(size_), recv_bytes(size_), recv_offset(size_);
+  std::size_t total_send = 0, total_recv = 0;
+  for (int r = 0; r < size_; ++r) {
+    send_offset[r] = static_cast<int>(total_send);
+    send_bytes[r] = static_cast<int>(send_count[r] * record);
+    total_send += send_bytes[r];
+    recv_offset[r] = static_cast<int>(total_recv);
+    recv_bytes[r] = static_cast<int>(recv_count[r] * record);
+    total_recv += recv_bytes[r];
+  }
+  std::vector<char> send_buffer(total_send), recv_buffer(total_recv);
+  std::vector<std::size_t> cursor(send_offset.begin(), send_offset.end());
+  for (std::size_t i = 0; i < n; ++i) {
+    char* out = send_buffer.data() + cursor[destination[i]];
+    for (const auto& c : copiers) {
+      std::memcpy(out, static_cast<const char*>(c.column(store)) + i * c.bytes, c.bytes);
+      out += c.bytes;
+    }
+    cursor[destination[i]] += record;
+  }
+  MPI_Alltoallv(send_buffer.data(), send_bytes.data(), send_offset.data(), MPI_BYTE, recv_buffer.data(),
+                recv_bytes.data(), recv_offset.data(), MPI_BYTE, comm_);
+  const std::size_t n_new = total_recv / (record == 0 ? 1 : record);
+  store.resize_owned(n_new);
+  const char* in = recv_buffer.data();
+  for (std::size_t i = 0; i < n_new; ++i) {
+    for (const auto& c : copiers) {
+      std::memcpy(static_cast<char*>(c.column(store)) + i * c.bytes, in, c.bytes);
+      in += c.bytes;
+    }
+  }
+}
+
+void Domain::balance(ParticleStore& store) {
+  store.resize_ghosts(0);
+  if (size_ > 1) {
+    const std::size_t n = store.n_owned();
+    const auto& x = store.get<field::Position>();
+    // Every particle starts in the group of all ranks [0, size); each level halves every group
+    // with more than one rank, cutting its particles at the coordinate that splits their count
+    // in proportion to the ranks on either side. All groups of a level share one reduction.
+    std::vector<int> group_lo(n, 0), group_hi(n, size_);
+    for (;;) {
+      // Groups are identified by their first rank; gather the ones that still need a cut.
+      std::vector<int> lo_of_group, hi_of_group;
+      {
+        std::vector<int> hi_by_lo(size_, 0);
+        for (std::size_t i = 0; i < n; ++i) hi_by_lo[group_lo[i]] = std::max(hi_by_lo[group_lo[i]], group_hi[i]);
+        std::vector<int> global_hi(size_);
+        MPI_Allreduce(hi_by_lo.data(), global_hi.data(), size_, MPI_INT, MPI_MAX, comm_);
+        for (int r = 0; r < size_; ++r) {
+          if (global_hi[r] - r > 1) {
+            lo_of_group.push_back(r);
+            hi_of_group.push_back(global_hi[r]);
+          }
+        }
+      }
+      if (lo_of_group.empty()) break;
+      const std::size_t groups = lo_of_group.size();
+      std::vector<int> group_index(size_, -1);
+      for (std::size_t g = 0; g < groups; ++g) group_index[lo_of_group[g]] = static_cast<int>(g);
+
+      // Bounding boxes and counts per group.
+      std::vector<double> box_min(3 * groups, std::numeric_limits<double>::infinity());
+      std::vector<double> box_max(3 * groups, -std::numeric_limits<double>::infinity());
+      std::vector<long long> count(groups, 0);
+      for (std::size_t i = 0; i < n; ++i) {
+        const int g = group_index[group_lo[i]];
+        if (g < 0) continue;
+        ++count[g];
+        for (int a = 0; a < 3; ++a) {
+          box_min[3 * g + a] = std::min(box_min[3 * g + a], x[i][a]);
+          box_max[3 * g + a] = std::max(box_max[3 * g + a], x[i][a]);
+        }
+      }
+      MPI_Allreduce(MPI_IN_PLACE, box_min.data(), static_cast<int>(3 * groups), MPI_DOUBLE, MPI_MIN, comm_);
+      MPI_Allreduce(MPI_IN_PLACE, box_max.data(), static_cast<int>(3 * groups), MPI_DOUBLE, MPI_MAX, comm_);
+      MPI_Allreduce(MPI_IN_PLACE, count.data(), static_cast<int>(groups), MPI_LONG_LONG, MPI_SUM, comm_);
+
+      std::vector<int> axis(groups, 0);
+      std::vector<double> cut_lo(groups), cut_hi(groups), target(groups);
+      for (std::size_t g = 0; g < groups; ++g) {
+        double widest = -1.0;
+        for (int a = 0; a < 3; ++a) {
+          const double w = box_max[3 * g + a] - box_min[3 * g + a];
+          if (w > widest) {
+            widest = w;
+            axis[g] = a;
+          }
+        }
+        cut_lo[g] = box_min[3 * g + axis[g]];
+        cut_hi[g] = box_max[3 * g + axis[g]];
+        const int ranks = hi_of_group[g] - lo_of_group[g];
+        target[g] = static_cast<double>(count[g]) * static_cast<double>(ranks / 2) / ranks;
+      }
+      // Bisection on the cut coordinate: 60 halvings reach double precision of any box.
+      std::vector<long long> below(groups);
+      for (int iteration = 0; iteration < 60; ++iteration) {
+        std::fill(below.begin(), below.end(), 0);
+        for (std::size_t i = 0; i < n; ++i) {
+          const int g = group_index[group_lo[i]];
+          if (g < 0) continue;
+          if (x[i][axis[g]] < 0.5 * (cut_lo[g] + cut_hi[g])) ++below[g];
+        }
+        MPI_Allreduce(MPI_IN_PLACE, below.data(), static_cast<int>(groups), MPI_LONG_LONG, MPI_SUM, comm_);
+        for (std::size_t g = 0; g < groups; ++g) {
+          const double mid = 0.5 * (cut_lo[g] + cut_hi[g]);
+          if (static_cast<double>(below[g]) < target[g]) cut_lo[g] = mid;
+          else cut_hi[g] = mid;
+        }
+      }
+      for (std::size_t i = 0; i < n; ++i) {
+        const int g = group_index[group_lo[i]];
+        if (g < 0) continue;
+        const int middle = lo_of_group[g] + (hi_of_group[g] - lo_of_group[g]) / 2;
+        if (x[i][axis[g]] < cut_hi[g]) group_hi[i] = middle;
+        else group_lo[i] = middle;
+      }
+    }
+    migrate(store, group_lo);
+  }
+  sort_along_morton_curve(store);
+}
+
+void Domain::sort_along_morton_curve(ParticleStore& store) const {
+  const std::size_t n = store.n_owned();
+  const auto& x = store.get<field::Position>();
+  const auto& id = store.get<field::GlobalId>();
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  Vec3 hi = -lo;
+  for (std::size_t i = 0; i < n; ++i) {
+    lo = lo.cwiseMin(x[i]);
+    hi = hi.cwiseMax(x[i]);
+  }
+  const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(1e-300));
+  std::vector<std::uint64_t> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 s = ((x[i] - lo).cwiseQuotient(extent) * 2097151.0).cwiseMax(Vec3::Zero());
+    key[i] = spread_bits(static_cast<std::uint64_t>(s[0])) | spread_bits(static_cast<std::uint64_t>(s[1])) << 1 |
+             spread_bits(static_cast<std::uint64_t>(s[2])) << 2;
+  }
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return key[a] != key[b] ? key[a] < key[b] : id[a] < id[b];
+  });
+  store.permute_owned(order);
+}
+
+}  // namespace deflect::solver

@@ -1,0 +1,96 @@
+#include "deflect/solver/hydro.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace deflect::solver {
+
+void sum_density(ParticleStore& store, const PairList& pairs, const Kernel& kernel) {
+  const std::size_t n = store.n_owned();
+  const auto& x = store.get<field::Position>();
+  const auto& m = store.get<field::Mass>();
+  const auto& h = store.get<field::SmoothingLength>();
+  auto& rho = store.get<field::Density>();
+  const double extent = kernel.extent();
+  for (std::size_t i = 0; i < n; ++i) rho[i] = m[i] * kernel.value(0.0, h[i]);
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const std::uint32_t i = pairs.first[k], j = pairs.second[k];
+    const double r = (x[i] - x[j]).norm();
+    if (i < n && r < extent * h[i]) rho[i] += m[j] * kernel.value(r, h[i]);
+    if (j < n && r < extent * h[j]) rho[j] += m[i] * kernel.value(r, h[j]);
+  }
+}
+
+void hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
+                       const ViscosityParameters& viscosity) {
+  const std::size_t n = store.n_owned();
+  const auto& x = store.get<field::Position>();
+  const auto& v = store.get<field::Velocity>();
+  const auto& m = store.get<field::Mass>();
+  const auto& h = store.get<field::SmoothingLength>();
+  const auto& rho = store.get<field::Density>();
+  const auto& P = store.get<field::Pressure>();
+  const auto& c = store.get<field::SoundSpeed>();
+  auto& a = store.get<field::Acceleration>();
+  auto& du = store.get<field::EnergyRate>();
+  auto& drho = store.get<field::DensityRate>();
+  auto& divv = store.get<field::VelocityDivergence>();
+  auto& mu_max = store.get<field::MaxViscousSignal>();
+  std::fill(a.begin(), a.begin() + n, Vec3::Zero());
+  std::fill(du.begin(), du.begin() + n, 0.0);
+  std::fill(drho.begin(), drho.begin() + n, 0.0);
+  std::fill(mu_max.begin(), mu_max.begin() + n, 0.0);
+
+  const double extent = kernel.extent();
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const std::uint32_t i = pairs.first[k], j = pairs.second[k];
+    const Vec3 r_ij = x[i] - x[j];
+    const double r2 = r_ij.squaredNorm();
+    const double h_ij = 0.5 * (h[i] + h[j]);
+    if (r2 >= extent * extent * h_ij * h_ij) continue;
+    const Vec3 grad_w = r_ij * kernel.gradient_factor(std::sqrt(r2), h_ij);  // grad_i W_ij
+    const Vec3 v_ij = v[i] - v[j];
+    const double vr = v_ij.dot(r_ij);
+
+    double pi_ij = 0.0, mu = 0.0;
+    if (vr < 0.0) {
+      mu = h_ij * vr / (r2 + viscosity.epsilon * h_ij * h_ij);
+      const double c_bar = 0.5 * (c[i] + c[j]);
+      const double rho_bar = 0.5 * (rho[i] + rho[j]);
+      pi_ij = (-viscosity.linear * c_bar * mu + viscosity.quadratic * mu * mu) / rho_bar;
+    }
+    const double p_i = P[i] / (rho[i] * rho[i]);
+    const double p_j = P[j] / (rho[j] * rho[j]);
+    const Vec3 force_per_mass2 = (p_i + p_j + pi_ij) * grad_w;
+    const double work = v_ij.dot(grad_w);
+
+    if (i < n) {
+      a[i] -= m[j] * force_per_mass2;
+      du[i] += m[j] * (p_i + 0.5 * pi_ij) * work;
+      drho[i] += m[j] * work;
+      mu_max[i] = std::max(mu_max[i], -mu);
+    }
+    if (j < n) {
+      a[j] += m[i] * force_per_mass2;
+      du[j] += m[i] * (p_j + 0.5 * pi_ij) * work;
+      drho[j] += m[i] * work;
+      mu_max[j] = std::max(mu_max[j], -mu);
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) divv[i] = -drho[i] / rho[i];
+}
+
+void update_smoothing_length(ParticleStore& store, double nodes_per_h, double max_ratio, double h_min,
+                             double h_max) {
+  const std::size_t n = store.n_owned();
+  const auto& m = store.get<field::Mass>();
+  const auto& rho = store.get<field::Density>();
+  auto& h = store.get<field::SmoothingLength>();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double ideal = nodes_per_h * std::cbrt(m[i] / rho[i]);
+    const double limited = std::clamp(ideal, h[i] / max_ratio, h[i] * max_ratio);
+    h[i] = std::clamp(limited, h_min, h_max);
+  }
+}
+
+}  // namespace deflect::solver

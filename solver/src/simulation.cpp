@@ -1,0 +1,255 @@
+#include "deflect/solver/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace deflect::solver {
+
+NumericsConfig numerics_from_json(ConfigSection s) {
+  NumericsConfig n;
+  n.kernel = kernel_type_from_name(
+      s.choice("kernel", kernel_name(n.kernel), {"cubic_spline", "quintic_spline", "wendland_c4"}));
+  n.nodes_per_h = s.number("nodes_per_h", n.nodes_per_h, 0.8, 3.0);
+  n.density = s.choice("density", "continuity", {"continuity", "summation"}) == "summation" ? DensityMode::summation
+                                                                                            : DensityMode::continuity;
+  n.cfl = s.number("cfl", n.cfl, 0.0, 1.0, false);
+  n.max_dt_growth = s.number("max_dt_growth", n.max_dt_growth, 1.0, 10.0);
+  n.max_h_ratio = s.number("max_h_ratio", n.max_h_ratio, 1.0, 10.0, false);
+  n.h_min = s.number("h_min_m", n.h_min, 0.0, 1e300);
+  n.h_max = s.number("h_max_m", n.h_max, 0.0, 1e300, false);
+  n.rebalance_interval = static_cast<int>(s.integer("rebalance_interval", n.rebalance_interval, 1, 1000000));
+  auto visc = s.section("viscosity");
+  n.viscosity.linear = visc.number("linear", n.viscosity.linear, 0.0, 10.0);
+  n.viscosity.quadratic = visc.number("quadratic", n.viscosity.quadratic, 0.0, 20.0);
+  n.viscosity.epsilon = visc.number("epsilon", n.viscosity.epsilon, 0.0, 1.0, false);
+  visc.finish();
+  s.finish();
+  if (n.h_min >= n.h_max) s.fail("h_min_m", "h_min_m < h_max_m");
+  return n;
+}
+
+nlohmann::json to_json(const NumericsConfig& n) {
+  return {{"kernel", kernel_name(n.kernel)},
+          {"nodes_per_h", n.nodes_per_h},
+          {"density", n.density == DensityMode::summation ? "summation" : "continuity"},
+          {"cfl", n.cfl},
+          {"max_dt_growth", n.max_dt_growth},
+          {"max_h_ratio", n.max_h_ratio},
+          {"h_min_m", n.h_min},
+          {"h_max_m", n.h_max},
+          {"rebalance_interval", n.rebalance_interval},
+          {"viscosity",
+           {{"linear", n.viscosity.linear}, {"quadratic", n.viscosity.quadratic}, {"epsilon", n.viscosity.epsilon}}}};
+}
+
+Simulation::Simulation(MPI_Comm comm, BoundaryBox box, NumericsConfig numerics, std::vector<Material> materials,
+                       ParticleStore initial)
+    : domain_(comm, box),
+      numerics_(numerics),
+      kernel_(numerics.kernel),
+      materials_(std::move(materials)),
+      store_(std::move(initial)) {
+  if (materials_.empty()) throw std::invalid_argument("a simulation needs at least one material");
+}
+
+void Simulation::evaluate_eos() {
+  // Group owned particles by material once per evaluation, then let each EOS run over its group.
+  const auto& material = store_.get<field::MaterialId>();
+  material_members_.assign(materials_.size(), {});
+  for (std::size_t i = 0; i < store_.n_owned(); ++i) {
+    const auto id = material[i];
+    if (id < 0 || static_cast<std::size_t>(id) >= materials_.size()) {
+      throw SimulationError("particle " + std::to_string(store_.get<field::GlobalId>()[i]) + " has material id " +
+                            std::to_string(id) + " but only " + std::to_string(materials_.size()) +
+                            " materials are defined");
+    }
+    material_members_[id].push_back(static_cast<std::uint32_t>(i));
+  }
+  const EosInput in{store_.get<field::Density>().data(), store_.get<field::SpecificEnergy>().data()};
+  const EosOutput out{store_.get<field::Pressure>().data(), store_.get<field::SoundSpeed>().data()};
+  for (std::size_t k = 0; k < materials_.size(); ++k) materials_[k].eos->evaluate(in, out, material_members_[k]);
+}
+
+void Simulation::compute_derivatives() {
+  update_smoothing_length(store_, numerics_.nodes_per_h, numerics_.max_h_ratio, numerics_.h_min, numerics_.h_max);
+  if (numerics_.density == DensityMode::summation) {
+    domain_.build_ghosts(store_, kernel_.extent());
+    find_pairs(store_.get<field::Position>(), store_.get<field::SmoothingLength>(), store_.n_owned(),
+               kernel_.extent(), pairs_);
+    sum_density(store_, pairs_, kernel_);
+    evaluate_eos();
+    domain_.update_ghosts<field::Density, field::Pressure, field::SoundSpeed>(store_);
+  } else {
+    evaluate_eos();
+    domain_.build_ghosts(store_, kernel_.extent());
+    find_pairs(store_.get<field::Position>(), store_.get<field::SmoothingLength>(), store_.n_owned(),
+               kernel_.extent(), pairs_);
+  }
+  hydro_derivatives(store_, pairs_, kernel_, numerics_.viscosity);
+  statistics_.pairs = pairs_.size();
+  std::size_t ghost_pairs = 0;
+  for (std::size_t k = 0; k < pairs_.size(); ++k)
+    ghost_pairs += (pairs_.first[k] >= store_.n_owned()) + (pairs_.second[k] >= store_.n_owned());
+  statistics_.owned_neighbour_links = 2 * pairs_.size() - ghost_pairs;
+  statistics_.ghosts = store_.n_ghost();
+  statistics_.derivative_evaluations = 1;
+}
+
+double Simulation::stable_time_step() const {
+  const std::size_t n = store_.n_owned();
+  const auto& h = store_.get<field::SmoothingLength>();
+  const auto& c = store_.get<field::SoundSpeed>();
+  const auto& a = store_.get<field::Acceleration>();
+  const auto& divv = store_.get<field::VelocityDivergence>();
+  const auto& visc = numerics_.viscosity;
+  double dt = 1e300;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double signal = c[i] + 1.2 * (visc.linear * c[i] + visc.quadratic * h[i] * std::abs(std::min(0.0, divv[i])));
+    if (signal > 0.0) dt = std::min(dt, h[i] / signal);
+    const double accel = a[i].norm();
+    if (accel > 0.0) dt = std::min(dt, std::sqrt(h[i] / accel));
+  }
+  return numerics_.cfl * domain_.min(dt);
+}
+
+void Simulation::initialise() {
+  domain_.balance(store_);
+  const std::size_t n = store_.n_owned();
+  // The kick state starts equal to the state itself.
+  for (std::size_t i = 0; i < n; ++i) {
+    store_.get<field::VelocityHalf>()[i] = store_.get<field::Velocity>()[i];
+    store_.get<field::SpecificEnergyHalf>()[i] = store_.get<field::SpecificEnergy>()[i];
+    store_.get<field::DensityHalf>()[i] = store_.get<field::Density>()[i];
+  }
+  compute_derivatives();
+  dt_ = stable_time_step();
+  largest_dt_ = dt_;
+  check_state();
+}
+
+void Simulation::step() {
+  auto& x = store_.get<field::Position>();
+  auto& v = store_.get<field::Velocity>();
+  auto& u = store_.get<field::SpecificEnergy>();
+  auto& rho = store_.get<field::Density>();
+  auto& v_half = store_.get<field::VelocityHalf>();
+  auto& u_half = store_.get<field::SpecificEnergyHalf>();
+  auto& rho_half = store_.get<field::DensityHalf>();
+  const bool integrate_density = numerics_.density == DensityMode::continuity;
+  const double dt = std::min(dt_, next_stop_ - time_);
+
+  // Kick to the half step, drift, and predict the end-of-step state the forces are evaluated at.
+  auto kick = [&](double half_dt) {
+    const auto& a = store_.get<field::Acceleration>();
+    const auto& du = store_.get<field::EnergyRate>();
+    const auto& drho = store_.get<field::DensityRate>();
+    for (std::size_t i = 0; i < store_.n_owned(); ++i) {
+      v_half[i] = v_half[i] + half_dt * a[i];
+      u_half[i] = u_half[i] + half_dt * du[i];
+      if (integrate_density) rho_half[i] = rho_half[i] + half_dt * drho[i];
+    }
+  };
+  auto predict = [&](double half_dt) {
+    const auto& a = store_.get<field::Acceleration>();
+    const auto& du = store_.get<field::EnergyRate>();
+    const auto& drho = store_.get<field::DensityRate>();
+    for (std::size_t i = 0; i < store_.n_owned(); ++i) {
+      v[i] = v_half[i] + half_dt * a[i];
+      u[i] = u_half[i] + half_dt * du[i];
+      if (integrate_density) rho[i] = rho_half[i] + half_dt * drho[i];
+    }
+  };
+
+  kick(0.5 * dt);
+  for (std::size_t i = 0; i < store_.n_owned(); ++i) x[i] += dt * v_half[i];
+  predict(0.5 * dt);
+  time_ += dt;
+  ++step_;
+  domain_.wrap_periodic(store_);
+  if (step_ % numerics_.rebalance_interval == 0) domain_.balance(store_);
+
+  compute_derivatives();
+  kick(0.5 * dt);
+  // The corrected end-of-step state equals the half-step state after the second kick.
+  for (std::size_t i = 0; i < store_.n_owned(); ++i) {
+    v[i] = v_half[i];
+    u[i] = u_half[i];
+    if (integrate_density) rho[i] = rho_half[i];
+  }
+  evaluate_eos();
+  check_state();
+
+  const double proposed = stable_time_step();
+  dt_ = std::min(proposed, numerics_.max_dt_growth * dt);
+  largest_dt_ = std::max(largest_dt_, dt_);
+  if (dt_ < numerics_.dt_collapse_ratio * largest_dt_) {
+    std::ostringstream message;
+    message << "time step collapsed at step " << step_ << ", t = " << time_ << " s: dt = " << dt_
+            << " s is below " << numerics_.dt_collapse_ratio << " x the largest dt so far (" << largest_dt_ << " s)";
+    throw SimulationError(message.str());
+  }
+}
+
+void Simulation::advance_to(double t_end, const std::function<void(const Simulation&)>& observer) {
+  next_stop_ = t_end;
+  // A relative tolerance keeps a last, round-off-sized step from being taken.
+  while (time_ < t_end * (1.0 - 1e-12)) {
+    step();
+    if (observer) observer(*this);
+  }
+  next_stop_ = 1e300;
+}
+
+void Simulation::check_state() const {
+  const std::size_t n = store_.n_owned();
+  const auto& x = store_.get<field::Position>();
+  const auto& v = store_.get<field::Velocity>();
+  const auto& u = store_.get<field::SpecificEnergy>();
+  const auto& rho = store_.get<field::Density>();
+  const auto& h = store_.get<field::SmoothingLength>();
+  const auto& id = store_.get<field::GlobalId>();
+  std::string problem;
+  for (std::size_t i = 0; i < n && problem.empty(); ++i) {
+    std::string what;
+    if (!x[i].allFinite()) what = "position";
+    else if (!v[i].allFinite()) what = "velocity";
+    else if (!std::isfinite(u[i])) what = "specific internal energy";
+    else if (!std::isfinite(rho[i]) || rho[i] <= 0.0) what = "density";
+    else if (!std::isfinite(h[i]) || h[i] <= 0.0) what = "smoothing length";
+    if (!what.empty()) {
+      std::ostringstream message;
+      message << "non-finite or non-positive " << what << " at step " << step_ << ", t = " << time_
+              << " s, particle id " << id[i] << " (rank " << domain_.rank() << ")";
+      problem = message.str();
+    }
+  }
+  const double bad = domain_.max(problem.empty() ? 0.0 : 1.0);
+  if (bad > 0.0) {
+    throw SimulationError(problem.empty() ? "invalid state on another rank at step " + std::to_string(step_)
+                                          : problem);
+  }
+}
+
+ConservedTotals Simulation::totals() const {
+  const std::size_t n = store_.n_owned();
+  const auto& m = store_.get<field::Mass>();
+  const auto& v = store_.get<field::Velocity>();
+  const auto& u = store_.get<field::SpecificEnergy>();
+  std::vector<double> local(6, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    local[0] += m[i];
+    for (int a = 0; a < 3; ++a) local[1 + a] += m[i] * v[i][a];
+    local[4] += 0.5 * m[i] * v[i].squaredNorm();
+    local[5] += m[i] * u[i];
+  }
+  const auto global = domain_.sum(local);
+  ConservedTotals t;
+  t.mass = global[0];
+  t.momentum = Vec3(global[1], global[2], global[3]);
+  t.kinetic_energy = global[4];
+  t.internal_energy = global[5];
+  return t;
+}
+
+}  // namespace deflect::solver

@@ -1,0 +1,83 @@
+// Noh (1987) spherical implosion: a cold gas ball of unit density falls inward at unit speed;
+// a shock leaves the centre at speed 1/3 with density 64 behind it (gamma = 5/3), and the
+// inflow ahead of it compresses as (1 + t/r)^2. The ball's outer edge is free (no pressure
+// acts on cold gas), so no boundary particles are needed.
+#include "deflect/solver/analytic.hpp"
+#include "problem.hpp"
+
+#include <cmath>
+
+namespace deflect::solver::verify {
+
+nlohmann::json run_noh(const ProblemContext& context_in) {
+  ProblemContext context = context_in;
+  const nlohmann::json defaults = {
+      {"problem", "noh"},
+      {"resolution", 40},  // lattice points across the ball's diameter
+      {"t_end_s", 0.6},
+      {"cold_specific_energy_J_kg", 1e-6},
+      {"numerics", {{"kernel", "cubic_spline"}, {"density", "summation"}, {"nodes_per_h", 1.2}, {"cfl", 0.25}}}};
+  context.config = resolve_config(defaults, context.options);
+  ConfigSection top(context.config, context.options.config_path.empty() ? "<noh defaults>" : context.options.config_path, "");
+  top.text("problem", "noh");
+  const long n = top.integer("resolution", 40, 8, 1000);
+  const double t_end = top.number("t_end_s", 0.6, 0.0, 0.9, false);
+  const double u_cold = top.number("cold_specific_energy_J_kg", 1e-6, 0.0, 1e-2, false);
+  const NumericsConfig numerics = numerics_from_json(top.section("numerics"));
+  top.finish();
+  const double gamma = 5.0 / 3.0;  // the analytic density 64 is for gamma = 5/3
+
+  const double radius = 1.0;
+  const double dx = 2.0 * radius / static_cast<double>(n);
+  const double mass = dx * dx * dx;
+  ParticleStore store;
+  std::int64_t id = 0;
+  for (long i = 0; i < n; ++i)
+    for (long j = 0; j < n; ++j)
+      for (long k = 0; k < n; ++k) {
+        // Lattice offset by half a cell, so no particle sits at r = 0 where -r_hat is undefined.
+        const Vec3 x((i + 0.5) * dx - radius, (j + 0.5) * dx - radius, (k + 0.5) * dx - radius);
+        if (x.norm() > radius) continue;
+        add_owned_share(store, id++, {x, -x.normalized(), mass, 1.0, u_cold, numerics.nodes_per_h * dx, 0},
+                        context.rank, context.size);
+      }
+
+  std::vector<Material> materials;
+  materials.push_back({"gas", std::make_unique<IdealGasEos>(gamma)});
+  Simulation simulation(context.comm, BoundaryBox{}, numerics, std::move(materials), std::move(store));
+  nlohmann::json metrics;
+  run_and_measure(simulation, t_end, context, metrics);
+
+  const double t = simulation.time();
+  const double shock_radius = t / 3.0;
+  const auto& x = simulation.particles().get<field::Position>();
+  const auto& rho = simulation.particles().get<field::Density>();
+  // Post-shock plateau "away from the centre" (wall heating depresses the density at r -> 0) and
+  // away from the smeared front: the shell 0.25 R_s < r < 0.75 R_s.
+  const auto plateau = binned_volume_mean(
+      simulation, [&](std::size_t i) { return x[i].norm(); }, [&](std::size_t i) { return rho[i]; },
+      0.25 * shock_radius, 0.75 * shock_radius, 1);
+  // L1 over the region the outer free edge has not reached: r < 1 - t - 2 support radii.
+  const double r_l1 = std::max(0.1, radius - t - 2.0 * Kernel(numerics.kernel).extent() * numerics.nodes_per_h * dx);
+  std::vector<double> volume;
+  const auto error = binned_volume_mean(
+      simulation, [&](std::size_t i) { return x[i].norm(); },
+      [&](std::size_t i) { return std::abs(rho[i] - analytic::noh_density(x[i].norm(), t)); }, 0.0, r_l1, 1, &volume);
+  const auto profile = binned_volume_mean(
+      simulation, [&](std::size_t i) { return x[i].norm(); }, [&](std::size_t i) { return rho[i]; }, 0.0, 0.5, 25);
+  std::vector<double> profile_out;
+  for (const double value : profile) profile_out.push_back(std::isfinite(value) ? value : 0.0);
+  metrics["radial_density_profile"] = profile_out;
+  metrics["radial_bin_width"] = 0.02;
+  metrics["problem"] = "noh";
+  metrics["resolution"] = n;
+  metrics["shock_radius_exact"] = shock_radius;
+  metrics["post_shock_density"] = plateau[0];
+  metrics["post_shock_density_exact"] = 64.0;
+  metrics["post_shock_density_rel_error"] = (plateau[0] - 64.0) / 64.0;
+  metrics["l1_density_rel"] = error[0] / 64.0;
+  metrics["l1_window_radius"] = r_l1;
+  return metrics;
+}
+
+}  // namespace deflect::solver::verify
