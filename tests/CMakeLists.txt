@@ -35,5 +35,6 @@ if(TARGET test_solver)
   add_dependencies(test_solver deflect)
 endif()
 
-# Cross-process checks (serial vs. mpirun -np 2) live in tests/mpi/*.cmake-free shell drivers.
-include(${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_tests.cmake OPTIONAL)
+# Cross-process checks: serial vs. mpirun -np 2 (tests/mpi), parallel HDF5 (tests/mpi_io).
+include(${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_tests.cmake)
+add_subdirectory(mpi_io)

@@ -1,6 +1,7 @@
 #include "deflect/campaign/cli.hpp"
 
 #include "deflect/solver/config.hpp"
+#include "deflect/solver/output.hpp"
 #include "deflect/solver/simulation.hpp"
 #include "deflect/solver/verify.hpp"
 #include "deflect/version.hpp"
@@ -9,6 +10,7 @@
 #include <mpi.h>
 
 #include <iomanip>
+#include <cmath>
 #include <iostream>
 
 namespace deflect::campaign {
@@ -50,6 +52,13 @@ int run_cli(int argc, char** argv) {
   verify->add_option("--out", verify_options.output_dir, "Write initial and final HDF5 snapshots (+ XDMF) here");
   verify->add_flag("--json", json, "Print the metrics as one JSON object on the last line");
 
+  std::vector<std::string> snapshot_paths;
+  double tolerance = 1e-10;
+  auto* compare = app.add_subcommand("compare-snapshots",
+                                     "Compare two HDF5 snapshots particle by particle (matched by id); exit 1 if they differ");
+  compare->add_option("snapshots", snapshot_paths, "Two snapshot files")->required()->expected(2)->check(CLI::ExistingFile);
+  compare->add_option("--tolerance", tolerance, "Largest allowed difference, relative to each field's largest magnitude");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -58,6 +67,29 @@ int run_cli(int argc, char** argv) {
 
   const int rank = rank_of_world();
   try {
+    if (*compare) {
+      if (rank != 0) return 0;
+      const auto a = solver::output::read_snapshot(snapshot_paths[0]);
+      const auto b = solver::output::read_snapshot(snapshot_paths[1]);
+      if (a.ids != b.ids) {
+        std::cout << "particle ids differ (" << a.ids.size() << " vs " << b.ids.size() << " particles)\n";
+        return 1;
+      }
+      bool same = true;
+      std::cout << "t = " << a.time << " s vs " << b.time << " s, " << a.ids.size() << " particles\n";
+      for (std::size_t f = 0; f < a.field_names.size(); ++f) {
+        const auto& x = a.values[f];
+        const auto& y = b.field(a.field_names[f]);
+        double scale = 0.0, worst = 0.0;
+        for (std::size_t k = 0; k < x.size(); ++k) scale = std::max(scale, std::abs(x[k]));
+        for (std::size_t k = 0; k < x.size(); ++k) worst = std::max(worst, std::abs(x[k] - y[k]));
+        const double relative = scale > 0 ? worst / scale : worst;
+        same = same && relative <= tolerance;
+        std::cout << "  " << std::setw(28) << a.field_names[f] << " max |diff| / max |value| = " << relative << "\n";
+      }
+      std::cout << (same ? "snapshots agree" : "snapshots DIFFER") << " within " << tolerance << "\n";
+      return same ? 0 : 1;
+    }
     if (*verify) {
       verify_options.progress = !json;
       const auto metrics = solver::run_verification(problem, verify_options, MPI_COMM_WORLD);

@@ -42,6 +42,24 @@ std::vector<double> row_at(std::int64_t index) {
   ::_exit(4);  // the parent should have killed us long before
 }
 
+// Kills and reaps the child if a failed check leaves kill_writer_after early, so no writer outlives
+// the test (it would keep appending into a deleted scratch directory).
+class ChildGuard {
+ public:
+  explicit ChildGuard(pid_t child) : child_(child) {}
+  ~ChildGuard() {
+    if (child_ <= 0) return;
+    ::kill(child_, SIGKILL);
+    ::waitpid(child_, nullptr, 0);
+  }
+  ChildGuard(const ChildGuard&) = delete;
+  ChildGuard& operator=(const ChildGuard&) = delete;
+  void reaped() { child_ = 0; }
+
+ private:
+  pid_t child_;
+};
+
 struct CrashOutcome {
   std::int64_t completed_rows = 0;  // rows whose append() had returned when the kill landed
 };
@@ -62,6 +80,7 @@ CrashOutcome kill_writer_after(const std::string& path, std::int64_t rows_before
     run_writer_until_killed(path, pipe_fds[1]);
   }
   ::close(pipe_fds[1]);
+  ChildGuard guard(child);
   CrashOutcome outcome;
   std::int64_t reported = -1;
   while (reported + 1 < rows_before_kill && ::read(pipe_fds[0], &reported, sizeof reported) == sizeof reported) {
@@ -75,6 +94,7 @@ CrashOutcome kill_writer_after(const std::string& path, std::int64_t rows_before
   REQUIRE(::kill(child, SIGKILL) == 0);
   int status = 0;
   REQUIRE(::waitpid(child, &status, 0) == child);
+  guard.reaped();
   REQUIRE(WIFSIGNALED(status));  // it died from our kill, not from an error of its own
   CHECK(WTERMSIG(status) == SIGKILL);
   for (std::int64_t row; ::read(pipe_fds[0], &row, sizeof row) == sizeof row;) reported = row;

@@ -71,10 +71,8 @@ TEST_CASE("a forest's spread widens what counts as a hit", "[surrogate][candidat
     std::mt19937_64 rng(2);
     CandidateRequest request;
     request.window = {0.95, 1.05};
-    request.wanted = 1'000'000;
-    request.max_draws = 1'000'000;
     request.spread_multiplier = multiplier;
-    request.wanted = 20'000;
+    request.wanted = 20'000;  // = max_draws: every draw is judged, none stops the loop early
     request.max_draws = 20'000;
     const CandidateSet set = generate_candidates(forest, [&](std::span<double> p) { for (auto& c : p) c = unit(rng); }, request);
     for (Eigen::Index i = 0; i < set.points.rows(); ++i) {

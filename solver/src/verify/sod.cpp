@@ -9,6 +9,9 @@
 
 namespace deflect::solver::verify {
 
+// Default nodes_per_h = 1.6 (~147 neighbours): at 1.2 (~57) the zeroth-order SPH gradient error
+// in the disordered post-shock and rarefied regions dominates and L1(rho) stalls near 0.033 at
+// n = 50 and 100; at 1.6 it converges at first order (0.0147 -> 0.0079).
 nlohmann::json run_sod(const ProblemContext& context_in) {
   ProblemContext context = context_in;
   const nlohmann::json defaults = {
@@ -16,7 +19,7 @@ nlohmann::json run_sod(const ProblemContext& context_in) {
       {"resolution", 100},  // left-state particles per unit length
       {"t_end_s", 0.2},
       {"gamma", 1.4},
-      {"numerics", {{"kernel", "cubic_spline"}, {"density", "summation"}, {"nodes_per_h", 1.2}, {"cfl", 0.25}}}};
+      {"numerics", {{"kernel", "cubic_spline"}, {"density", "summation"}, {"nodes_per_h", 1.6}, {"cfl", 0.25}}}};
   context.config = resolve_config(defaults, context.options);
   ConfigSection top(context.config, context.options.config_path.empty() ? "<sod defaults>" : context.options.config_path, "");
   top.text("problem", "sod");
@@ -24,6 +27,7 @@ nlohmann::json run_sod(const ProblemContext& context_in) {
   const double t_end = top.number("t_end_s", 0.2, 0.0, 0.2, false);
   const double gamma = top.number("gamma", 1.4, 1.0, 3.0, false);
   const long top_cross = top.integer("cross_section_particles", 4, 3, 64);
+  const bool equal_spacing = top.boolean("equal_spacing", false);  // same lattice, masses 1 : 1/8
   const NumericsConfig numerics = numerics_from_json(top.section("numerics"));
 
   const double p_left = top.number("left_pressure_Pa", 1.0, 0.0, 1e30, false);
@@ -34,24 +38,24 @@ nlohmann::json run_sod(const ProblemContext& context_in) {
   const double dx = 1.0 / static_cast<double>(n);
   const int cross = static_cast<int>(top_cross);  // right-state particles across the box
   const double width = cross * 2.0 * dx;
-  const double mass = left.density * dx * dx * dx;
 
   ParticleStore store;
   std::int64_t id = 0;
   auto add_block = [&](double x0, double x1, double spacing, const analytic::GasState& s) {
+    const double particle_mass = s.density * spacing * spacing * spacing;
     const long nx = std::lround((x1 - x0) / spacing);
     const long ny = std::lround(width / spacing);
     for (long i = 0; i < nx; ++i)
       for (long j = 0; j < ny; ++j)
         for (long k = 0; k < ny; ++k) {
           ParticleSeed seed{Vec3(x0 + (i + 0.5) * spacing, (j + 0.5) * spacing, (k + 0.5) * spacing), Vec3::Zero(),
-                            mass, s.density, s.pressure / ((gamma - 1.0) * s.density),
+                            particle_mass, s.density, s.pressure / ((gamma - 1.0) * s.density),
                             numerics.nodes_per_h * spacing, 0};
           add_owned_share(store, id++, seed, context.rank, context.size);
         }
   };
   add_block(-0.5, 0.5, dx, left);
-  add_block(0.5, 1.5, 2.0 * dx, right);
+  add_block(0.5, 1.5, equal_spacing ? dx : 2.0 * dx, right);
 
   BoundaryBox box;
   box.periodic = {true, true, true};

@@ -1,0 +1,8 @@
+# Serial vs. 2-rank agreement of whole runs (decomposition, halo, migration, reductions).
+# Round-off differences arise only from the order of sums; they stay below 1e-9 of each field's scale.
+add_test(NAME "mpi: sedov on 1 and 2 ranks agree to round-off"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/compare_ranks.sh $<TARGET_FILE:deflect> sedov 16 1e-9)
+add_test(NAME "mpi: sod on 1 and 2 ranks agree to round-off"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/compare_ranks.sh $<TARGET_FILE:deflect> sod 30 1e-9)
+set_tests_properties("mpi: sedov on 1 and 2 ranks agree to round-off" "mpi: sod on 1 and 2 ranks agree to round-off"
+                     PROPERTIES TIMEOUT 300)
