@@ -1,6 +1,6 @@
 // Speed of one scan's planning numerics (ARCHITECTURE.md §7 budget: < 1 s on one core):
 // fit a tree on 400 runs × 7 inputs, predict 10⁶ candidates, pick 16 of 10⁴ by best-candidate.
-//   build-numerics/bench/bench_campaign_numerics
+//   build/bench/bench_campaign_numerics
 #include <algorithm>
 #include <chrono>
 #include <cmath>

@@ -3,7 +3,7 @@
 // space, with a known target window. Reports the fraction of each scan's runs that land in
 // the window for random sampling, decision tree + best-candidate (the paper's method) and
 // forest + best-candidate using the forest's spread.
-//   build-numerics/bench/bench_sampling_strategy
+//   build/bench/bench_sampling_strategy
 #include <cmath>
 #include <cstdio>
 #include <string>

@@ -16,7 +16,7 @@ run_deflect() {  # problem config ranks -> prints "updates_per_s neighbours step
        "$(echo "$out" | field steps) $(echo "$out" | field wall_seconds) $(echo "$out" | field particles)"
 }
 
-echo "== deflect: 3D Sedov blast, ~10^5 particles (summation density, cubic spline, 2 neighbour passes + 1 force pass... per step: 1 derivative evaluation)"
+echo "== deflect: 3D Sedov blast, ~10^5 particles (cubic spline, summation density pass + force pass = 1 derivative evaluation per step)"
 read -r u1 nb1 s1 w1 n1 < <(run_deflect sedov bench/configs/sedov_100k.json 1)
 read -r u2 nb2 s2 w2 n2 < <(run_deflect sedov bench/configs/sedov_100k.json 2)
 /usr/bin/python3 - "$u1" "$nb1" "$s1" "$w1" "$n1" "$u2" "$s2" "$w2" <<'PY'
@@ -48,6 +48,6 @@ neigh=$(grep -m1 "Neighbors/atom\|Ave neighs/atom" "$work/lammps.out" | awk '{pr
 import sys
 sec, steps, atoms, neigh, d = map(float, sys.argv[1:])
 l = steps * atoms / sec
-print(f"LAMMPS SPH 1 rank: {l:.3g} particle-updates/s, {int(atoms)} atoms, {neigh:.0f} neighbours/atom (half list: x2 = {2*neigh:.0f})")
+print(f"LAMMPS SPH 1 rank: {l:.3g} particle-updates/s, {int(atoms)} atoms, {neigh:.0f} neighbours/atom as LAMMPS reports them (its list includes a 0.5 skin)")
 print(f"ratio deflect / LAMMPS = {d/l:.2f}")
 PY

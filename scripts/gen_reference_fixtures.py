@@ -11,7 +11,7 @@ Writes, with fixed seeds:
 
 Regenerate (Debian's python3-sklearn and python3-scipy import only under /usr/bin/python3):
     /usr/bin/python3 scripts/gen_reference_fixtures.py
-then rebuild and run:  ctest --test-dir build-numerics -R "surrogate|extrapolate"
+then rebuild and run:  ctest --test-dir build -R "surrogate|extrapolate"
 
 Inputs are rounded to float32 because scikit-learn trains trees on float32 copies of X;
 with float32-exact inputs both implementations see identical values and thresholds.
