@@ -55,7 +55,12 @@ double ConfigSection::number(const std::string& key, double fallback, double min
 
 long ConfigSection::integer(const std::string& key, long fallback, long min, long max) {
   const auto* value = lookup(key);
-  const std::string range = "[" + std::to_string(min) + ", " + std::to_string(max) + "]";
+  // Appended piecewise: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string&& at -O3.
+  std::string range = "[";
+  range += std::to_string(min);
+  range += ", ";
+  range += std::to_string(max);
+  range += "]";
   if (!value) return fallback;
   if (!value->is_number_integer()) fail(key, "an integer in " + range);
   const long x = value->get<long>();
