@@ -100,14 +100,15 @@ void run_and_measure(Simulation& simulation, double t_end, const ProblemContext&
   simulation.initialise();
   write_snapshot_if_asked(simulation, context, "initial");
   const auto before = simulation.totals();
-  double momentum_scale_start = 0.0;
-  {
+  // Momentum drift is measured against sum m|v|, the scale of momentum that can cancel.
+  auto momentum_magnitude_sum = [&simulation] {
     const auto& store = simulation.particles();
     double local = 0;
     for (std::size_t i = 0; i < store.n_owned(); ++i)
       local += store.get<field::Mass>()[i] * store.get<field::Velocity>()[i].norm();
-    momentum_scale_start = simulation.domain().sum(local);
-  }
+    return simulation.domain().sum(local);
+  };
+  const double momentum_scale_start = momentum_magnitude_sum();
   const bool progress = context.options.progress && context.rank == 0 && isatty(STDERR_FILENO);
   const auto start = std::chrono::steady_clock::now();
   std::size_t pair_sum = 0;
@@ -127,14 +128,7 @@ void run_and_measure(Simulation& simulation, double t_end, const ProblemContext&
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   write_snapshot_if_asked(simulation, context, "final");
   const auto after = simulation.totals();
-  double momentum_scale = momentum_scale_start;
-  {
-    const auto& store = simulation.particles();
-    double local = 0;
-    for (std::size_t i = 0; i < store.n_owned(); ++i)
-      local += store.get<field::Mass>()[i] * store.get<field::Velocity>()[i].norm();
-    momentum_scale = std::max(momentum_scale, simulation.domain().sum(local));
-  }
+  const double momentum_scale = std::max(momentum_scale_start, momentum_magnitude_sum());
   const double total_pairs = simulation.domain().sum(static_cast<double>(pair_sum));
   const long steps = simulation.step_count();
   metrics["particles"] = n_total;
