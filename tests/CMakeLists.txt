@@ -6,7 +6,6 @@ add_library(deflect_catch_main STATIC catch_main.cpp)
 target_link_libraries(deflect_catch_main PUBLIC Catch2::Catch2 MPI::MPI_C)
 
 set(DEFLECT_SOURCE_DIR ${CMAKE_SOURCE_DIR})
-set(DEFLECT_SHARED_DATA_DIR ${CMAKE_SOURCE_DIR}/../shared/data)
 
 function(deflect_add_test_folder folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
@@ -31,9 +30,17 @@ deflect_add_test_folder(surrogate deflect::surrogate)
 deflect_add_test_folder(extrapolate deflect::extrapolate)
 deflect_add_test_folder(db deflect::db)
 deflect_add_test_folder(campaign deflect::campaign)
-if(TARGET test_solver)
-  add_dependencies(test_solver deflect)
-endif()
+# Solid mechanics (issue 4), impact set-up and diagnostics, the run contract (`deflect solve`).
+deflect_add_test_folder(materials deflect::solver)
+deflect_add_test_folder(solid deflect::solver)
+deflect_add_test_folder(impact deflect::solver)
+deflect_add_test_folder(run deflect::solver)
+# Folders whose tests start the `deflect` executable.
+foreach(folder solver solid run campaign)
+  if(TARGET test_${folder})
+    add_dependencies(test_${folder} deflect)
+  endif()
+endforeach()
 
 # Cross-process checks: serial vs. mpirun -np 2 (tests/mpi), parallel HDF5 (tests/mpi_io).
 include(${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_tests.cmake)

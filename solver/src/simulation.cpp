@@ -128,6 +128,16 @@ void Simulation::initialise() {
   check_state();
 }
 
+void Simulation::resume(const ClockState& clock) {
+  domain_.balance(store_);
+  evaluate_eos();
+  time_ = clock.time;
+  dt_ = clock.dt;
+  largest_dt_ = clock.largest_dt;
+  step_ = clock.step;
+  check_state();
+}
+
 void Simulation::step() {
   auto& x = store_.get<field::Position>();
   auto& v = store_.get<field::Velocity>();

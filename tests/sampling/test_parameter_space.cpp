@@ -12,7 +12,7 @@
 using namespace deflect::sampling;
 
 namespace {
-// Phase "weak fractured rock" of /work/shared/data/paper/search_spaces.json.
+// Phase "weak fractured rock" of configs/paper/search_spaces.json.
 ParameterSpace weak_rock() {
   ParameterSpace space;
   space.add_axis({"Y_s0_Pa", 1e3, 1e6, Scale::log, "Pa"})

@@ -62,6 +62,14 @@ struct StepStatistics {
   int derivative_evaluations = 0;  // per step
 };
 
+/// Everything besides the particle store that a checkpoint must carry to continue a run.
+struct ClockState {
+  double time = 0.0;        // [s]
+  double dt = 0.0;          // [s] the next step's proposed dt
+  double largest_dt = 0.0;  // [s] for the dt-collapse check
+  long step = 0;
+};
+
 class Simulation {
  public:
   /// Takes this rank's share of the initial particles (any split; balance() redistributes).
@@ -70,6 +78,11 @@ class Simulation {
 
   /// Partitions, evaluates the EOS and the first derivatives, and picks the first dt.
   void initialise();
+  /// Continues from a checkpoint instead of initialise(): the store must hold every field with
+  /// role::restart as written at the end of a step (derivatives included), and `clock` the
+  /// matching clock(). Partitions and re-evaluates the derived fields; no derivative evaluation.
+  void resume(const ClockState& clock);
+  ClockState clock() const { return {time_, dt_, largest_dt_, step_}; }
   /// One kick–drift–kick step with one derivative evaluation.
   void step();
   /// Steps until `t_end`, landing on it exactly; calls `observer` after every step.
