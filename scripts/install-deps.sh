@@ -20,6 +20,10 @@ BUILD_PACKAGES=(
 )
 # Reference implementations used by the fixture generator and the HDF5 readers in tests.
 REFERENCE_PACKAGES=(python3-numpy python3-scipy python3-sklearn python3-h5py)
+# pandas: the tests read the campaign database the way a user's notebook does.
+REFERENCE_PACKAGES+=(python3-pandas)
+# The Slurm launcher's test cluster (scripts/slurm-local.sh) and the headless browser of the report test.
+REFERENCE_PACKAGES+=(slurm-wlm munge chromium)
 
 missing=()
 for p in "${BUILD_PACKAGES[@]}" "${REFERENCE_PACKAGES[@]}" ${DEFLECT_EXTRA_PACKAGES:-}; do

@@ -42,6 +42,21 @@ foreach(folder solver solid run campaign)
   endif()
 endforeach()
 
+# Campaign tests: a model solver (TEST DOUBLE of `deflect solve` with an analytic dV(t)), linked into
+# test_campaign for the in-process launcher and built as an executable for the local launcher and the
+# kill -9 fault tests.
+if(TARGET test_campaign)
+  add_library(deflect_model_solver STATIC campaign/model_solver/model_solver.cpp)
+  target_include_directories(deflect_model_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/campaign/model_solver)
+  target_link_libraries(deflect_model_solver PUBLIC deflect::solver nlohmann_json::nlohmann_json PRIVATE deflect_warnings)
+  add_executable(deflect_model_solver_cli campaign/model_solver/main.cpp)
+  set_target_properties(deflect_model_solver_cli PROPERTIES OUTPUT_NAME deflect-model-solver)
+  target_link_libraries(deflect_model_solver_cli PRIVATE deflect_model_solver deflect_warnings)
+  target_link_libraries(test_campaign PRIVATE deflect_model_solver)
+  add_dependencies(test_campaign deflect_model_solver_cli)
+  target_compile_definitions(test_campaign PRIVATE DEFLECT_MODEL_SOLVER="$<TARGET_FILE:deflect_model_solver_cli>")
+endif()
+
 # Cross-process checks: serial vs. mpirun -np 2 (tests/mpi), parallel HDF5 (tests/mpi_io).
 include(${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_tests.cmake)
 add_subdirectory(mpi_io)

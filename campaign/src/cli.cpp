@@ -2,6 +2,7 @@
 
 #include "deflect/solver/config.hpp"
 #include "deflect/solver/output.hpp"
+#include "deflect/solver/run.hpp"
 #include "deflect/solver/simulation.hpp"
 #include "deflect/solver/verify.hpp"
 #include "deflect/version.hpp"
@@ -59,6 +60,31 @@ int run_cli(int argc, char** argv) {
   compare->add_option("snapshots", snapshot_paths, "Two snapshot files")->required()->expected(2)->check(CLI::ExistingFile);
   compare->add_option("--tolerance", tolerance, "Largest allowed difference, relative to each field's largest magnitude");
 
+  // deflect solve: the run contract (docs/run-contract.md); the same call as the in-process launcher's.
+  solver::SolveRequest solve_request;
+  auto* solve_command = app.add_subcommand("solve", "Run one simulation from a run spec into its run folder");
+  solve_command->add_option("spec", solve_request.spec_path, "Run spec (JSON)")->required()->check(CLI::ExistingFile);
+  solve_command->add_option("--out", solve_request.out_dir, "Run folder (default: the spec's folder)");
+  solve_command->add_flag("--restart", solve_request.restart, "Continue from the newest checkpoint in the run folder");
+
+  // `campaign new|run`, `extrapolate` (campaign/src/campaign_cli.cpp): CLI11 callbacks that report
+  // their errors as CLI::RuntimeError(exit code).
+  void add_campaign_commands(CLI::App & app);
+  add_campaign_commands(app);
+
+  // `query`, `analyze trends`, `campaign status` (campaign/src/query_cli.cpp); after the above,
+  // since `campaign status` joins the `campaign` subcommand.
+  void add_query_commands(CLI::App & app);
+  add_query_commands(app);
+
+  // `report` (campaign/src/report_cli.cpp): a CLI11 callback, errors as CLI::RuntimeError(exit code).
+  void register_report_command(CLI::App & app);
+  register_report_command(app);
+
+  // `demo` (campaign/src/demo.cpp): the hidden-truth inverse test, the README's first command.
+  void add_demo_command(CLI::App & app);
+  add_demo_command(app);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -67,6 +93,18 @@ int run_cli(int argc, char** argv) {
 
   const int rank = rank_of_world();
   try {
+    if (*solve_command) {
+      solver::install_stop_signal_handlers();
+      solve_request.should_stop = [] { return solver::stop_signal_received(); };
+      solve_request.progress = true;
+      const auto solved = solver::solve(solve_request, MPI_COMM_WORLD);
+      if (rank == 0) {
+        std::cout << "deflect solve: " << solver::status_name(solved.status) << " (" << solved.reason << "), "
+                  << solved.run_dir << "/result.json\n";
+        print_metrics_table(solved.result["metrics"]);
+      }
+      return solved.exit_code();
+    }
     if (*compare) {
       if (rank != 0) return 0;
       const auto a = solver::output::read_snapshot(snapshot_paths[0]);

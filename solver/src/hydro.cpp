@@ -23,6 +23,7 @@ void sum_density(ParticleStore& store, const PairList& pairs, const Kernel& kern
 
 void hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
                        const ViscosityParameters& viscosity) {
+  const ConductivityParameters& conductivity = viscosity.conductivity;
   const std::size_t n = store.n_owned();
   const auto& x = store.get<field::Position>();
   const auto& v = store.get<field::Velocity>();
@@ -36,6 +37,8 @@ void hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel
   auto& drho = store.get<field::DensityRate>();
   auto& divv = store.get<field::VelocityDivergence>();
   auto& mu_max = store.get<field::MaxViscousSignal>();
+  const auto& u = store.get<field::SpecificEnergy>();
+  const bool conduct = conductivity.alpha > 0.0;
   std::fill(a.begin(), a.begin() + n, Vec3::Zero());
   std::fill(du.begin(), du.begin() + n, 0.0);
   std::fill(drho.begin(), drho.begin() + n, 0.0);
@@ -63,16 +66,27 @@ void hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel
     const double p_j = P[j] / (rho[j] * rho[j]);
     const Vec3 force_per_mass2 = (p_i + p_j + pi_ij) * grad_w;
     const double work = v_ij.dot(grad_w);
+    // Conductive heat flux per unit m_i m_j, antisymmetric: m_i gains what m_j loses.
+    double heat = 0.0;
+    if (conduct) {
+      const double r = std::sqrt(r2);
+      const double rho_bar = 0.5 * (rho[i] + rho[j]);
+      const double signal = conductivity.signal == ConductivitySignal::pressure
+                                ? std::sqrt(std::abs(P[i] - P[j]) / rho_bar)
+                                : (r > 0.0 ? std::abs(vr) / r : 0.0);
+      const double rhat_grad_w = r > 0.0 ? r_ij.dot(grad_w) / r : 0.0;  // dW/dr <= 0
+      heat = conductivity.alpha * signal * (u[i] - u[j]) * rhat_grad_w / rho_bar;
+    }
 
     if (i < n) {
       a[i] -= m[j] * force_per_mass2;
-      du[i] += m[j] * (p_i + 0.5 * pi_ij) * work;
+      du[i] += m[j] * ((p_i + 0.5 * pi_ij) * work + heat);
       drho[i] += m[j] * work;
       mu_max[i] = std::max(mu_max[i], -mu);
     }
     if (j < n) {
       a[j] += m[i] * force_per_mass2;
-      du[j] += m[i] * (p_j + 0.5 * pi_ij) * work;
+      du[j] += m[i] * ((p_j + 0.5 * pi_ij) * work - heat);
       drho[j] += m[i] * work;
       mu_max[j] = std::max(mu_max[j], -mu);
     }

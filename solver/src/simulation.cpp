@@ -1,5 +1,7 @@
 #include "deflect/solver/simulation.hpp"
 
+#include "solid/solid.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -19,11 +21,24 @@ NumericsConfig numerics_from_json(ConfigSection s) {
   n.h_min = s.number("h_min_m", n.h_min, 0.0, 1e300);
   n.h_max = s.number("h_max_m", n.h_max, 0.0, 1e300, false);
   n.rebalance_interval = static_cast<int>(s.integer("rebalance_interval", n.rebalance_interval, 1, 1000000));
+  auto stress = s.section("artificial_stress");
+  n.artificial_stress.epsilon = stress.number("epsilon", n.artificial_stress.epsilon, 0.0, 1.0);
+  n.artificial_stress.exponent = stress.number("exponent", n.artificial_stress.exponent, 1.0, 10.0);
+  stress.finish();
+  n.stress_rotation =
+      s.choice("stress_rotation", "jaumann", {"jaumann", "none"}) == "none" ? StressRotation::none : StressRotation::jaumann;
+  n.correct_velocity_gradient = s.boolean("correct_velocity_gradient", n.correct_velocity_gradient);
   auto visc = s.section("viscosity");
   n.viscosity.linear = visc.number("linear", n.viscosity.linear, 0.0, 10.0);
   n.viscosity.quadratic = visc.number("quadratic", n.viscosity.quadratic, 0.0, 20.0);
   n.viscosity.epsilon = visc.number("epsilon", n.viscosity.epsilon, 0.0, 1.0, false);
   visc.finish();
+  auto conduct = s.section("conductivity");
+  n.viscosity.conductivity.alpha = conduct.number("alpha_u", n.viscosity.conductivity.alpha, 0.0, 10.0);
+  n.viscosity.conductivity.signal = conduct.choice("signal", "pressure", {"pressure", "velocity"}) == "velocity"
+                                        ? ConductivitySignal::velocity
+                                        : ConductivitySignal::pressure;
+  conduct.finish();
   s.finish();
   if (n.h_min >= n.h_max) s.fail("h_min_m", "h_min_m < h_max_m");
   return n;
@@ -39,8 +54,14 @@ nlohmann::json to_json(const NumericsConfig& n) {
           {"h_min_m", n.h_min},
           {"h_max_m", n.h_max},
           {"rebalance_interval", n.rebalance_interval},
+          {"artificial_stress", {{"epsilon", n.artificial_stress.epsilon}, {"exponent", n.artificial_stress.exponent}}},
+          {"stress_rotation", n.stress_rotation == StressRotation::none ? "none" : "jaumann"},
+          {"correct_velocity_gradient", n.correct_velocity_gradient},
           {"viscosity",
-           {{"linear", n.viscosity.linear}, {"quadratic", n.viscosity.quadratic}, {"epsilon", n.viscosity.epsilon}}}};
+           {{"linear", n.viscosity.linear}, {"quadratic", n.viscosity.quadratic}, {"epsilon", n.viscosity.epsilon}}},
+          {"conductivity",
+           {{"alpha_u", n.viscosity.conductivity.alpha},
+            {"signal", n.viscosity.conductivity.signal == ConductivitySignal::velocity ? "velocity" : "pressure"}}}};
 }
 
 Simulation::Simulation(MPI_Comm comm, BoundaryBox box, NumericsConfig numerics, std::vector<Material> materials,
@@ -51,10 +72,13 @@ Simulation::Simulation(MPI_Comm comm, BoundaryBox box, NumericsConfig numerics, 
       materials_(std::move(materials)),
       store_(std::move(initial)) {
   if (materials_.empty()) throw std::invalid_argument("a simulation needs at least one material");
+  for (const auto& material : materials_) {
+    if (!material.eos) throw std::invalid_argument("material '" + material.name + "' has no EOS");
+    has_solids_ = has_solids_ || material.is_solid();
+  }
 }
 
-void Simulation::evaluate_eos() {
-  // Group owned particles by material once per evaluation, then let each EOS run over its group.
+void Simulation::group_by_material() {
   const auto& material = store_.get<field::MaterialId>();
   material_members_.assign(materials_.size(), {});
   for (std::size_t i = 0; i < store_.n_owned(); ++i) {
@@ -66,9 +90,98 @@ void Simulation::evaluate_eos() {
     }
     material_members_[id].push_back(static_cast<std::uint32_t>(i));
   }
+}
+
+void Simulation::evaluate_eos() {
+  // Group owned particles by material once per evaluation, then let each EOS run over its group.
+  group_by_material();
   const EosInput in{store_.get<field::Density>().data(), store_.get<field::SpecificEnergy>().data()};
   const EosOutput out{store_.get<field::Pressure>().data(), store_.get<field::SoundSpeed>().data()};
   for (std::size_t k = 0; k < materials_.size(); ++k) materials_[k].eos->evaluate(in, out, material_members_[k]);
+}
+
+void Simulation::update_material_state(Stage stage) {
+  if (!has_solids_) {
+    evaluate_eos();
+    return;
+  }
+  group_by_material();
+  const std::size_t n = store_.n_owned();
+  const auto& rho = store_.get<field::Density>();
+  auto& P = store_.get<field::Pressure>();
+  auto& c = store_.get<field::SoundSpeed>();
+  auto& alpha = store_.get<field::Distension>();
+  auto& D = store_.get<field::Damage>();
+  auto& S = store_.get<field::DeviatoricStress>();
+  auto& S_half = store_.get<field::DeviatoricStressHalf>();
+  auto& G = store_.get<field::ShearModulus>();
+  auto& Y = store_.get<field::YieldStress>();
+  auto& c_l = store_.get<field::LongitudinalSoundSpeed>();
+  auto& plastic = store_.get<field::PlasticStrain>();
+  auto& eps_v = store_.get<field::VolumetricStrain>();
+  auto& eps_min = store_.get<field::MinVolumetricStrain>();
+  const auto& crack = store_.get<field::CrackFraction>();
+  matrix_density_.resize(n);
+  const bool committed = stage == Stage::committed;
+
+  for (std::size_t k = 0; k < materials_.size(); ++k) {
+    const Material& material = materials_[k];
+    const auto& members = material_members_[k];
+    // 1. Distension from the compaction history; the EOS sees the matrix density alpha rho.
+    if (material.porosity) {
+      const auto& p = material.porosity->parameters();
+      for (const auto i : members) {
+        if (committed) eps_min[i] = std::min(eps_min[i], eps_v[i]);
+        alpha[i] = strain_alpha_distension(p, std::min(eps_min[i], eps_v[i]));
+        matrix_density_[i] = alpha[i] * rho[i];
+      }
+    } else {
+      for (const auto i : members) alpha[i] = 1.0;
+    }
+    // 2. EOS.
+    const EosInput in{material.porosity ? matrix_density_.data() : rho.data(),
+                      store_.get<field::SpecificEnergy>().data()};
+    material.eos->evaluate(in, {P.data(), c.data()}, members);
+    // 3. Damage-modified pressure (tensile cut-offs) of the matrix.
+    if (material.damage) {
+      for (const auto i : members) D[i] = std::min(1.0, crack[i] * crack[i] * crack[i]);
+      material.damage->limit_pressure(P.data(), D.data(), members);
+    } else {
+      for (const auto i : members) D[i] = 0.0;
+    }
+    // 4. Porosity: the bulk carries the matrix pressure over its solid fraction, P = P_s / alpha.
+    //    (c stays the matrix value: K and rho both scale with 1/alpha.)
+    if (material.porosity)
+      for (const auto i : members) P[i] /= alpha[i];
+    // 5. Strength: G and Y from (P, D, alpha), radial return of S onto the yield surface.
+    if (material.strength) {
+      const StrengthInput strength_in{P.data(), D.data(), alpha.data()};
+      material.strength->shear_modulus(strength_in, G.data(), members);
+      material.strength->yield_stress(strength_in, Y.data(), members);
+      for (const auto i : members) {
+        const double equivalent = solid::von_mises(S[i]);
+        if (equivalent > Y[i]) {
+          const double f = Y[i] / equivalent;
+          for (auto& component : S[i]) component *= f;
+          if (committed && G[i] > 0.0) plastic[i] += (equivalent - Y[i]) / (3.0 * G[i]);
+        }
+        if (committed) S_half[i] = S[i];
+        c_l[i] = std::sqrt(c[i] * c[i] + 4.0 * G[i] / (3.0 * rho[i]));
+      }
+    } else {
+      for (const auto i : members) {
+        G[i] = 0.0;
+        Y[i] = 0.0;
+        S[i] = SymTensor{};
+        c_l[i] = c[i];
+      }
+    }
+  }
+}
+
+void Simulation::solid_rates() {
+  for (std::size_t k = 0; k < materials_.size(); ++k)
+    solid::material_rates(store_, materials_[k], material_members_[k], numerics_, kernel_.extent());
 }
 
 void Simulation::compute_derivatives() {
@@ -78,15 +191,25 @@ void Simulation::compute_derivatives() {
     find_pairs(store_.get<field::Position>(), store_.get<field::SmoothingLength>(), store_.n_owned(),
                kernel_.extent(), pairs_);
     sum_density(store_, pairs_, kernel_);
-    evaluate_eos();
-    domain_.update_ghosts<field::Density, field::Pressure, field::SoundSpeed>(store_);
+    update_material_state(Stage::predicted);
+    if (has_solids_) {
+      domain_.update_ghosts<field::Density, field::Pressure, field::SoundSpeed, field::DeviatoricStress,
+                            field::Damage, field::Distension>(store_);
+    } else {
+      domain_.update_ghosts<field::Density, field::Pressure, field::SoundSpeed>(store_);
+    }
   } else {
-    evaluate_eos();
+    update_material_state(Stage::predicted);
     domain_.build_ghosts(store_, kernel_.extent());
     find_pairs(store_.get<field::Position>(), store_.get<field::SmoothingLength>(), store_.n_owned(),
                kernel_.extent(), pairs_);
   }
-  hydro_derivatives(store_, pairs_, kernel_, numerics_.viscosity);
+  if (has_solids_) {
+    solid::solid_derivatives(store_, pairs_, kernel_, numerics_);
+    solid_rates();
+  } else {
+    hydro_derivatives(store_, pairs_, kernel_, numerics_.viscosity);
+  }
   statistics_.pairs = pairs_.size();
   std::size_t ghost_pairs = 0;
   for (std::size_t k = 0; k < pairs_.size(); ++k)
@@ -99,7 +222,8 @@ void Simulation::compute_derivatives() {
 double Simulation::stable_time_step() const {
   const std::size_t n = store_.n_owned();
   const auto& h = store_.get<field::SmoothingLength>();
-  const auto& c = store_.get<field::SoundSpeed>();
+  // Solids: the longitudinal speed c_l = sqrt((K + 4G/3)/rho) bounds the step.
+  const auto& c = has_solids_ ? store_.get<field::LongitudinalSoundSpeed>() : store_.get<field::SoundSpeed>();
   const auto& a = store_.get<field::Acceleration>();
   const auto& divv = store_.get<field::VelocityDivergence>();
   const auto& visc = numerics_.viscosity;
@@ -116,6 +240,18 @@ double Simulation::stable_time_step() const {
 void Simulation::initialise() {
   domain_.balance(store_);
   const std::size_t n = store_.n_owned();
+  if (has_solids_) {
+    group_by_material();
+    for (std::size_t k = 0; k < materials_.size(); ++k) {
+      if (materials_[k].damage) solid::seed_flaws(store_, *materials_[k].damage, material_members_[k]);
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      store_.get<field::DeviatoricStressHalf>()[i] = store_.get<field::DeviatoricStress>()[i];
+      store_.get<field::CrackFractionHalf>()[i] = store_.get<field::CrackFraction>()[i];
+      store_.get<field::ActivationStrainTensorHalf>()[i] = store_.get<field::ActivationStrainTensor>()[i];
+      store_.get<field::VolumetricStrainHalf>()[i] = store_.get<field::VolumetricStrain>()[i];
+    }
+  }
   // The kick state starts equal to the state itself.
   for (std::size_t i = 0; i < n; ++i) {
     store_.get<field::VelocityHalf>()[i] = store_.get<field::Velocity>()[i];
@@ -130,7 +266,8 @@ void Simulation::initialise() {
 
 void Simulation::resume(const ClockState& clock) {
   domain_.balance(store_);
-  evaluate_eos();
+  // Idempotent on a checkpointed state: S is already on the yield surface, the history current.
+  update_material_state(Stage::predicted);
   time_ = clock.time;
   dt_ = clock.dt;
   largest_dt_ = clock.largest_dt;
@@ -172,8 +309,10 @@ void Simulation::step() {
   };
 
   kick(0.5 * dt);
+  if (has_solids_) kick_solid_state(0.5 * dt, SolidUpdate::kick);
   for (std::size_t i = 0; i < store_.n_owned(); ++i) x[i] += dt * v_half[i];
   predict(0.5 * dt);
+  if (has_solids_) kick_solid_state(0.5 * dt, SolidUpdate::predict);
   time_ += dt;
   ++step_;
   domain_.wrap_periodic(store_);
@@ -181,13 +320,15 @@ void Simulation::step() {
 
   compute_derivatives();
   kick(0.5 * dt);
+  if (has_solids_) kick_solid_state(0.5 * dt, SolidUpdate::kick);
   // The corrected end-of-step state equals the half-step state after the second kick.
   for (std::size_t i = 0; i < store_.n_owned(); ++i) {
     v[i] = v_half[i];
     u[i] = u_half[i];
     if (integrate_density) rho[i] = rho_half[i];
   }
-  evaluate_eos();
+  if (has_solids_) kick_solid_state(0.0, SolidUpdate::predict);
+  update_material_state(Stage::committed);
   check_state();
 
   const double proposed = stable_time_step();
@@ -198,6 +339,37 @@ void Simulation::step() {
     message << "time step collapsed at step " << step_ << ", t = " << time_ << " s: dt = " << dt_
             << " s is below " << numerics_.dt_collapse_ratio << " x the largest dt so far (" << largest_dt_ << " s)";
     throw SimulationError(message.str());
+  }
+}
+
+void Simulation::kick_solid_state(double half_dt, SolidUpdate update) {
+  // S, s = D^(1/3), the activation strain and eps_v follow the same kick-drift-kick as u and rho:
+  // `kick` advances the running (half-step) state, `predict` sets the state the next derivative
+  // evaluation sees to running + half_dt * rate (with half_dt = 0: the corrected end-of-step state).
+  auto& S = store_.get<field::DeviatoricStress>();
+  auto& S_half = store_.get<field::DeviatoricStressHalf>();
+  const auto& S_rate = store_.get<field::DeviatoricStressRate>();
+  auto& s = store_.get<field::CrackFraction>();
+  auto& s_half = store_.get<field::CrackFractionHalf>();
+  const auto& s_rate = store_.get<field::CrackFractionRate>();
+  auto& E = store_.get<field::ActivationStrainTensor>();
+  auto& E_half = store_.get<field::ActivationStrainTensorHalf>();
+  const auto& E_rate = store_.get<field::ActivationStrainTensorRate>();
+  auto& eps = store_.get<field::VolumetricStrain>();
+  auto& eps_half = store_.get<field::VolumetricStrainHalf>();
+  const auto& eps_rate = store_.get<field::VolumetricStrainRate>();
+  const bool kick = update == SolidUpdate::kick;
+  for (std::size_t i = 0; i < store_.n_owned(); ++i) {
+    for (int c = 0; c < 6; ++c) {
+      const double S_next = S_half[i][c] + half_dt * S_rate[i][c];
+      const double E_next = E_half[i][c] + half_dt * E_rate[i][c];
+      (kick ? S_half[i][c] : S[i][c]) = S_next;
+      (kick ? E_half[i][c] : E[i][c]) = E_next;
+    }
+    // Damage never exceeds 1 (s = D^(1/3) <= 1).
+    const double s_next = std::min(1.0, s_half[i] + half_dt * s_rate[i]);
+    (kick ? s_half[i] : s[i]) = s_next;
+    (kick ? eps_half[i] : eps[i]) = eps_half[i] + half_dt * eps_rate[i];
   }
 }
 
@@ -227,6 +399,8 @@ void Simulation::check_state() const {
     else if (!std::isfinite(u[i])) what = "specific internal energy";
     else if (!std::isfinite(rho[i]) || rho[i] <= 0.0) what = "density";
     else if (!std::isfinite(h[i]) || h[i] <= 0.0) what = "smoothing length";
+    else if (has_solids_ && !std::isfinite(solid::von_mises(store_.get<field::DeviatoricStress>()[i])))
+      what = "deviatoric stress";
     if (!what.empty()) {
       std::ostringstream message;
       message << "non-finite or non-positive " << what << " at step " << step_ << ", t = " << time_

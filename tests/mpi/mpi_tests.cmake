@@ -6,3 +6,4 @@ add_test(NAME "mpi: sod on 1 and 2 ranks agree to round-off"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/compare_ranks.sh $<TARGET_FILE:deflect> sod 30 1e-9)
 set_tests_properties("mpi: sedov on 1 and 2 ranks agree to round-off" "mpi: sod on 1 and 2 ranks agree to round-off"
                      PROPERTIES TIMEOUT 300)
+include(${CMAKE_CURRENT_SOURCE_DIR}/mpi/solid_tests.cmake)

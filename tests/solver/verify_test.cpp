@@ -51,10 +51,15 @@ TEST_CASE("Noh implosion conserves energy, momentum and mass", "[verify][noh]") 
   CHECK(m["mass_rel_drift"].get<double>() == 0.0);
 }
 
-// KNOWN DEFECT, kept visible: standard SPH without artificial conductivity over-heats the centre
-// (wall heating) and the plateau reaches only ~20 of 64 at n = 30 (~14k particles). Hidden from the
-// default run; `build/tests/test_solver "[known-defect]"` runs it.
+// KNOWN DEFECT, kept visible: with Price (2008) conductivity (alpha_u = 1, the Noh default) the
+// centre's wall-heating dip shrinks (r < 0.1: ~10-17 -> ~16-20), but the plateau over
+// 0.1 < r < R_s reaches only ~27 of 64 at n = 30 (~14k particles) and ~36 at n = 40 (~34k), and the
+// front runs ahead (r ~ 0.27 for 0.2): the post-shock gas is too hot throughout, not only at the
+// centre. Hidden from the default run; `build/tests/test_solver "[known-defect]"` runs it.
 TEST_CASE("Noh implosion: post-shock density within 10% of 64 away from the centre", "[.][known-defect][noh]") {
   const auto m = run("noh", 30);
+  std::cout << "noh n=30: plateau 0.1 < r < R_s " << m["post_shock_density"] << ", shock radius " << m["shock_radius"]
+            << " (exact " << m["shock_radius_exact"] << ")\n";
   CHECK(std::abs(m["post_shock_density_rel_error"].get<double>()) < 0.10);
+  CHECK(std::abs(m["shock_radius_rel_error"].get<double>()) < 0.10);
 }

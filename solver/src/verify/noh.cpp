@@ -5,6 +5,7 @@
 #include "deflect/solver/analytic.hpp"
 #include "problem.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace deflect::solver::verify {
@@ -16,7 +17,13 @@ nlohmann::json run_noh(const ProblemContext& context_in) {
       {"resolution", 40},  // lattice points across the ball's diameter
       {"t_end_s", 0.6},
       {"cold_specific_energy_J_kg", 1e-6},
-      {"numerics", {{"kernel", "cubic_spline"}, {"density", "summation"}, {"nodes_per_h", 1.2}, {"cfl", 0.25}}}};
+      // Price (2008) artificial conductivity spreads the wall-heating entropy spike at the centre.
+      {"numerics",
+       {{"kernel", "cubic_spline"},
+        {"density", "summation"},
+        {"nodes_per_h", 1.2},
+        {"cfl", 0.25},
+        {"conductivity", {{"alpha_u", 1.0}, {"signal", "pressure"}}}}}};
   context.config = resolve_config(defaults, context.options);
   ConfigSection top(context.config, context.options.config_path.empty() ? "<noh defaults>" : context.options.config_path, "");
   top.text("problem", "noh");
@@ -52,11 +59,36 @@ nlohmann::json run_noh(const ProblemContext& context_in) {
   const double shock_radius = t / 3.0;
   const auto& x = simulation.particles().get<field::Position>();
   const auto& rho = simulation.particles().get<field::Density>();
-  // Post-shock plateau "away from the centre" (wall heating depresses the density at r -> 0) and
-  // away from the smeared front: the shell 0.25 R_s < r < 0.75 R_s.
+  // Post-shock plateau away from the centre (wall heating depresses the density at r -> 0):
+  // the shell 0.1 < r < R_s (exact); and the inner shell 0.25 R_s < r < 0.75 R_s.
   const auto plateau = binned_volume_mean(
       simulation, [&](std::size_t i) { return x[i].norm(); }, [&](std::size_t i) { return rho[i]; },
+      std::min(0.1, 0.5 * shock_radius), shock_radius, 1);
+  const auto inner_plateau = binned_volume_mean(
+      simulation, [&](std::size_t i) { return x[i].norm(); }, [&](std::size_t i) { return rho[i]; },
       0.25 * shock_radius, 0.75 * shock_radius, 1);
+  // Measured shock radius: outside the density peak, where the profile falls half-way from the
+  // peak to the analytic pre-shock density (1 + t/r)^2.
+  const int fine_bins = 100;
+  const double fine_width = 0.005;  // [m] bins over [0, 0.5]
+  const auto fine = binned_volume_mean(
+      simulation, [&](std::size_t i) { return x[i].norm(); }, [&](std::size_t i) { return rho[i]; }, 0.0,
+      fine_bins * fine_width, fine_bins);
+  int peak_bin = -1;  // empty bins (NaN) near r = 0 are skipped
+  for (int b = 0; b < fine_bins; ++b)
+    if (std::isfinite(fine[b]) && (peak_bin < 0 || fine[b] > fine[peak_bin])) peak_bin = b;
+  double measured_shock = std::nan("");
+  for (int b = std::max(peak_bin, 0) + 1; peak_bin >= 0 && b < fine_bins; ++b) {
+    const double r = (b + 0.5) * fine_width;
+    const double half_way = 0.5 * (fine[peak_bin] + (1.0 + t / r) * (1.0 + t / r));
+    if (std::isfinite(fine[b]) && std::isfinite(fine[b - 1]) && fine[b] < half_way) {
+      const double r_prev = r - fine_width;
+      const double half_prev = 0.5 * (fine[peak_bin] + (1.0 + t / r_prev) * (1.0 + t / r_prev));
+      const double above = fine[b - 1] - half_prev, below = half_way - fine[b];
+      measured_shock = r_prev + fine_width * above / (above + below);
+      break;
+    }
+  }
   // L1 over the region the outer free edge has not reached: r < 1 - t - 2 support radii.
   const double r_l1 = std::max(0.1, radius - t - 2.0 * Kernel(numerics.kernel).extent() * numerics.nodes_per_h * dx);
   std::vector<double> volume;
@@ -75,6 +107,11 @@ nlohmann::json run_noh(const ProblemContext& context_in) {
   metrics["post_shock_density"] = plateau[0];
   metrics["post_shock_density_exact"] = 64.0;
   metrics["post_shock_density_rel_error"] = (plateau[0] - 64.0) / 64.0;
+  metrics["post_shock_density_window"] = {std::min(0.1, 0.5 * shock_radius), shock_radius};
+  metrics["inner_post_shock_density"] = inner_plateau[0];
+  metrics["shock_radius"] = std::isfinite(measured_shock) ? nlohmann::json(measured_shock) : nlohmann::json(nullptr);
+  metrics["shock_radius_rel_error"] =
+      std::isfinite(measured_shock) ? nlohmann::json((measured_shock - shock_radius) / shock_radius) : nlohmann::json(nullptr);
   metrics["l1_density_rel"] = error[0] / 64.0;
   metrics["l1_window_radius"] = r_l1;
   return metrics;

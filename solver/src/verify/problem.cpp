@@ -13,7 +13,7 @@
 
 namespace deflect::solver {
 
-std::vector<std::string> verification_problems() { return {"sod", "sedov", "noh"}; }
+std::vector<std::string> verification_problems() { return {"sod", "sedov", "noh", "elastic_wave", "plastic_yield", "compaction", "spall"}; }
 
 nlohmann::json run_verification(const std::string& problem, const VerifyOptions& options, MPI_Comm comm) {
   verify::ProblemContext context{comm, 0, 1, options, {}};
@@ -22,7 +22,13 @@ nlohmann::json run_verification(const std::string& problem, const VerifyOptions&
   if (problem == "sod") return verify::run_sod(context);
   if (problem == "sedov") return verify::run_sedov(context);
   if (problem == "noh") return verify::run_noh(context);
-  throw ConfigError("unknown verification problem '" + problem + "' (expected sod, sedov or noh)");
+  if (problem == "elastic_wave") return verify::run_elastic_wave(context);
+  if (problem == "plastic_yield") return verify::run_plastic_yield(context);
+  if (problem == "compaction") return verify::run_compaction(context);
+  if (problem == "spall") return verify::run_spall(context);
+  std::string known;
+  for (const auto& name : verification_problems()) known += (known.empty() ? "" : ", ") + name;
+  throw ConfigError("unknown verification problem '" + problem + "' (expected one of " + known + ")");
 }
 
 namespace verify {
@@ -83,6 +89,15 @@ void write_snapshot_if_asked(const Simulation& simulation, const ProblemContext&
       {"specific_internal_energy", "J/kg", 1, std::span<const double>(store.get<field::SpecificEnergy>().data(), n)},
       {"smoothing_length", "m", 1, std::span<const double>(store.get<field::SmoothingLength>().data(), n)},
   };
+  // Solid problems also compare their damage, distension and deviatoric stress across rank counts.
+  std::vector<double> deviatoric(6 * n);
+  if (simulation.has_solids()) {
+    for (std::size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 6; ++c) deviatoric[6 * i + c] = store.get<field::DeviatoricStress>()[i][c];
+    fields.push_back({"damage", "1", 1, std::span<const double>(store.get<field::Damage>().data(), n)});
+    fields.push_back({"distension", "1", 1, std::span<const double>(store.get<field::Distension>().data(), n)});
+    fields.push_back({"deviatoric_stress", "Pa", 6, deviatoric});
+  }
   std::vector<std::int64_t> material(store.get<field::MaterialId>().begin(),
                                      store.get<field::MaterialId>().begin() + static_cast<std::ptrdiff_t>(n));
   std::vector<output::IntFieldView> int_fields{{"material_id", material}};
@@ -96,7 +111,8 @@ void write_snapshot_if_asked(const Simulation& simulation, const ProblemContext&
 
 }  // namespace
 
-void run_and_measure(Simulation& simulation, double t_end, const ProblemContext& context, nlohmann::json& metrics) {
+void run_and_measure(Simulation& simulation, double t_end, const ProblemContext& context, nlohmann::json& metrics,
+                     const std::function<void(const Simulation&)>& observer) {
   simulation.initialise();
   write_snapshot_if_asked(simulation, context, "initial");
   const auto before = simulation.totals();
@@ -115,6 +131,7 @@ void run_and_measure(Simulation& simulation, double t_end, const ProblemContext&
   long particle_steps = 0;
   const auto n_total = simulation.domain().sum(static_cast<std::int64_t>(simulation.particles().n_owned()));
   simulation.advance_to(t_end, [&](const Simulation& s) {
+    if (observer) observer(s);
     pair_sum += s.statistics().owned_neighbour_links;
     particle_steps += n_total;
     if (progress && s.step_count() % 10 == 0) {

@@ -35,7 +35,8 @@ void add_owned_share(ParticleStore& store, std::int64_t id, const ParticleSeed& 
 
 /// Runs `simulation` to t_end and adds the common metrics (steps, wall time, throughput,
 /// energy and momentum drift) to `metrics`.
-void run_and_measure(Simulation& simulation, double t_end, const ProblemContext& context, nlohmann::json& metrics);
+void run_and_measure(Simulation& simulation, double t_end, const ProblemContext& context, nlohmann::json& metrics,
+                     const std::function<void(const Simulation&)>& observer = {});
 
 /// Mean of `value` over particles binned by `coordinate` into [lo, hi) with `bins` bins,
 /// weighted by particle volume m/rho (so a bin's value approximates the field's spatial mean).
@@ -46,6 +47,11 @@ std::vector<double> binned_volume_mean(const Simulation& simulation, const std::
 nlohmann::json run_sod(const ProblemContext& context);
 nlohmann::json run_sedov(const ProblemContext& context);
 nlohmann::json run_noh(const ProblemContext& context);
+// Solid mechanics (docs/solid.md).
+nlohmann::json run_elastic_wave(const ProblemContext& context);
+nlohmann::json run_compaction(const ProblemContext& context);
+nlohmann::json run_spall(const ProblemContext& context);
+nlohmann::json run_plastic_yield(const ProblemContext& context);
 
 /// Reads the problem's config: the built-in defaults, overridden by options.config_path.
 nlohmann::json resolve_config(const nlohmann::json& defaults, const VerifyOptions& options);

@@ -55,10 +55,36 @@ DEFLECT_FIELD(EnergyRate, double, "specific_energy_rate", "W/kg", role::state);
 DEFLECT_FIELD(DensityRate, double, "density_rate", "kg/m^3/s", role::state);
 DEFLECT_FIELD(VelocityDivergence, double, "velocity_divergence", "1/s", role::output);
 DEFLECT_FIELD(MaxViscousSignal, double, "max_viscous_mu", "m/s", 0u);
-// Solid mechanics (used by the strength, damage and porosity packages).
+// Solid mechanics (used by the strength, damage and porosity packages; docs/solid.md).
+// Strength: the deviatoric stress S is integrated with the Jaumann rate like u and rho (its kick
+// state and rate travel with checkpoints); G, Y and c_l are derived each stage.
 DEFLECT_FIELD(DeviatoricStress, SymTensor, "deviatoric_stress", "Pa", role::ghost | role::state | role::output);
+DEFLECT_FIELD(DeviatoricStressHalf, SymTensor, "deviatoric_stress_half", "Pa", role::state);
+DEFLECT_FIELD(DeviatoricStressRate, SymTensor, "deviatoric_stress_rate", "Pa/s", role::state);
+DEFLECT_FIELD(PlasticStrain, double, "plastic_strain", "1", role::state | role::output);
+DEFLECT_FIELD(ShearModulus, double, "shear_modulus", "Pa", role::output);
+DEFLECT_FIELD(YieldStress, double, "yield_stress", "Pa", role::output);
+DEFLECT_FIELD(LongitudinalSoundSpeed, double, "longitudinal_sound_speed", "m/s", role::output);
+// Corrected velocity gradient dv^a/dx^b of owned particles (row a, column b).
+DEFLECT_FIELD(VelocityGradient, Eigen::Matrix3d, "velocity_gradient", "1/s", 0u);
+// Damage: D = s^3 with s = D^(1/3) integrated (cracks grow at a bounded speed), the activation
+// strain tensor, and each particle's Weibull flaws (weakest activation strain, k V at seeding).
 DEFLECT_FIELD(Damage, double, "damage", "1", role::ghost | role::state | role::output);
+DEFLECT_FIELD(CrackFraction, double, "damage_cube_root", "1", role::state);
+DEFLECT_FIELD(CrackFractionHalf, double, "damage_cube_root_half", "1", role::state);
+DEFLECT_FIELD(CrackFractionRate, double, "damage_cube_root_rate", "1/s", role::state);
+DEFLECT_FIELD(ActivationStrainTensor, SymTensor, "activation_strain", "1", role::state | role::output);
+DEFLECT_FIELD(ActivationStrainTensorHalf, SymTensor, "activation_strain_half", "1", role::state);
+DEFLECT_FIELD(ActivationStrainTensorRate, SymTensor, "activation_strain_rate", "1/s", role::state);
+DEFLECT_FIELD(WeakestFlawStrain, double, "weakest_flaw_strain", "1", role::state | role::output);
+DEFLECT_FIELD(FlawVolume, double, "flaw_volume", "m^3", role::state);
+// Porosity: distension alpha = 1/(1 - phi) follows from the volumetric strain eps_v (integrated)
+// and the most compressive eps_v reached (irreversible compaction).
 DEFLECT_FIELD(Distension, double, "distension", "1", role::ghost | role::state | role::output);
+DEFLECT_FIELD(VolumetricStrain, double, "volumetric_strain", "1", role::state | role::output);
+DEFLECT_FIELD(VolumetricStrainHalf, double, "volumetric_strain_half", "1", role::state);
+DEFLECT_FIELD(VolumetricStrainRate, double, "volumetric_strain_rate", "1/s", role::state);
+DEFLECT_FIELD(MinVolumetricStrain, double, "min_volumetric_strain", "1", role::state);
 #undef DEFLECT_FIELD
 }  // namespace field
 
@@ -118,6 +144,12 @@ using ParticleStore = FieldStore<
     field::Position, field::Velocity, field::Mass, field::SmoothingLength, field::Density, field::SpecificEnergy,
     field::MaterialId, field::GlobalId, field::VelocityHalf, field::SpecificEnergyHalf, field::DensityHalf,
     field::Pressure, field::SoundSpeed, field::Acceleration, field::EnergyRate, field::DensityRate,
-    field::VelocityDivergence, field::MaxViscousSignal, field::DeviatoricStress, field::Damage, field::Distension>;
+    field::VelocityDivergence, field::MaxViscousSignal, field::DeviatoricStress, field::DeviatoricStressHalf,
+    field::DeviatoricStressRate, field::PlasticStrain, field::ShearModulus, field::YieldStress,
+    field::LongitudinalSoundSpeed, field::VelocityGradient, field::Damage, field::CrackFraction,
+    field::CrackFractionHalf, field::CrackFractionRate, field::ActivationStrainTensor,
+    field::ActivationStrainTensorHalf, field::ActivationStrainTensorRate, field::WeakestFlawStrain,
+    field::FlawVolume, field::Distension, field::VolumetricStrain, field::VolumetricStrainHalf,
+    field::VolumetricStrainRate, field::MinVolumetricStrain>;
 
 }  // namespace deflect::solver

@@ -5,6 +5,7 @@
 #include "deflect/solver/eos.hpp"
 #include "deflect/solver/hydro.hpp"
 #include "deflect/solver/kernel.hpp"
+#include "deflect/solver/materials/material.hpp"
 #include "deflect/solver/neighbours.hpp"
 #include "deflect/solver/particles.hpp"
 
@@ -18,6 +19,20 @@ namespace deflect::solver {
 
 enum class DensityMode { continuity, summation };
 
+/// Gray, Monaghan & Swift (2001) artificial stress against the tensile instability: each
+/// particle's tensile principal stresses give R = -epsilon sigma_tensile / rho^2 (rotated back), and
+/// a pair adds (R_i + R_j) f^n with f = W(r) / W(dp), dp = h / nodes_per_h the particle spacing.
+struct ArtificialStressParameters {
+  double epsilon = 0.0;   // [1] 0 switches it off; GMS use 0.2-0.3
+  double exponent = 4.0;  // [1] n
+};
+
+/// How the deviatoric stress rate is made objective.
+enum class StressRotation {
+  jaumann,  // dS/dt = 2 G dev(eps_dot) + Omega S - S Omega
+  none,     // dS/dt = 2 G dev(eps_dot): for comparison with codes that drop the rotation terms
+};
+
 struct NumericsConfig {
   KernelType kernel = KernelType::cubic_spline;
   double nodes_per_h = 1.2;          // h = nodes_per_h * (m/rho)^(1/3); cubic: ~57 neighbours
@@ -30,16 +45,16 @@ struct NumericsConfig {
   double dt_collapse_ratio = 1e-9;   // dt below this fraction of the largest dt so far is a failure
   int rebalance_interval = 20;       // steps between re-partitions
   ViscosityParameters viscosity;
+  // Solid mechanics (used only when some material has strength, damage or porosity).
+  ArtificialStressParameters artificial_stress;
+  StressRotation stress_rotation = StressRotation::jaumann;
+  bool correct_velocity_gradient = true;  // apply the linear correction matrix M_i where det M_i > 0.1
 };
 
 /// Reads {"kernel", "nodes_per_h", "density", "cfl", "viscosity": {"linear","quadratic"}, ...}.
 NumericsConfig numerics_from_json(ConfigSection section);
 nlohmann::json to_json(const NumericsConfig& numerics);
 
-struct Material {
-  std::string name;
-  std::unique_ptr<EquationOfState> eos;
-};
 
 /// Stops a run that produced a non-finite value or a collapsing time step.
 class SimulationError : public std::runtime_error {
@@ -76,7 +91,8 @@ class Simulation {
   Simulation(MPI_Comm comm, BoundaryBox box, NumericsConfig numerics, std::vector<Material> materials,
              ParticleStore initial);
 
-  /// Partitions, evaluates the EOS and the first derivatives, and picks the first dt.
+  /// Partitions, seeds the Weibull flaws of damaged materials (where weakest_flaw_strain is 0),
+  /// evaluates the material state and the first derivatives, and picks the first dt.
   void initialise();
   /// Continues from a checkpoint instead of initialise(): the store must hold every field with
   /// role::restart as written at the end of a step (derivatives included), and `clock` the
@@ -96,12 +112,25 @@ class Simulation {
   const Domain& domain() const { return domain_; }
   const Kernel& kernel() const { return kernel_; }
   const NumericsConfig& numerics() const { return numerics_; }
+  const std::vector<Material>& materials() const { return materials_; }
+  /// Whether the solid stages run (some material has strength, damage or porosity); otherwise
+  /// the step is the pure hydro path.
+  bool has_solids() const { return has_solids_; }
   const StepStatistics& statistics() const { return statistics_; }
   ConservedTotals totals() const;  // collective
 
  private:
+  enum class Stage { predicted, committed };
   void compute_derivatives();
+  void group_by_material();
   void evaluate_eos();
+  /// The state update after each stage, in PHYSICS.md's order: distension from the strain
+  /// history -> EOS at the matrix density -> damage-modified pressure -> P/alpha -> strength limit.
+  /// `committed` (end of step) also accumulates plastic strain and the compaction history.
+  void update_material_state(Stage stage);
+  void solid_rates();
+  enum class SolidUpdate { kick, predict };
+  void kick_solid_state(double half_dt, SolidUpdate update);
   double stable_time_step() const;  // collective
   void check_state() const;         // collective; throws SimulationError
 
@@ -110,6 +139,8 @@ class Simulation {
   Kernel kernel_;
   std::vector<Material> materials_;
   std::vector<std::vector<std::uint32_t>> material_members_;
+  bool has_solids_ = false;
+  std::vector<double> matrix_density_;  // scratch of the EOS stage: alpha rho of porous particles
   ParticleStore store_;
   PairList pairs_;
   StepStatistics statistics_;

@@ -1,0 +1,76 @@
+#pragma once
+// The state machine behind run_campaign (campaign.hpp). One object per `deflect campaign run`:
+// the loop, planning and submission live in campaign/src/campaign.cpp; polling, monitoring,
+// ingestion and the handling of lost runs (the reconciliation a resume starts with) in
+// campaign/src/reconcile.cpp.
+#include "deflect/campaign/campaign.hpp"
+#include "deflect/campaign/campaign_progress.hpp"
+#include "deflect/campaign/monitor.hpp"
+#include "deflect/db/store.hpp"
+
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+
+namespace deflect::campaign {
+
+class CampaignRunner {
+ public:
+  explicit CampaignRunner(const RunOptions& options);
+  CampaignSummary run();
+
+ private:
+  struct Watch {                       // what the monitor knows of one active run
+    std::size_t evaluated_rows = 0;
+    std::size_t stored_rows = 0;
+    std::optional<EarlyStopVerdict> verdict;
+    std::chrono::steady_clock::time_point stop_sent{};
+    bool stop_requested = false;
+    std::chrono::steady_clock::time_point last_history_write{};
+  };
+
+  // campaign.cpp
+  bool plan_next_scan();               // false: no scan left (or the budget is spent)
+  void submit_pending();
+  bool submit(const db::RunRecord& run, bool count_as_retry);  // false: the launcher is full
+  [[nodiscard]] bool is_settled(const db::RunRecord& run) const;
+  [[nodiscard]] bool retryable(const db::RunRecord& run) const;
+  void report_progress();
+  [[nodiscard]] std::filesystem::path run_dir_of(std::int64_t run_id) const;
+  [[nodiscard]] std::optional<double> outcome_of(const db::RunRecord& run);
+
+  // reconcile.cpp
+  void poll_active();
+  void settle_ended(const db::RunRecord& run, const JobRecord& job, const JobStatus& status);
+  void ingest(const db::RunRecord& run, const nlohmann::json& result);
+  void handle_lost(const db::RunRecord& run, const std::string& why, bool restart_allowed);
+  void monitor(const db::RunRecord& run, const JobRecord& job);
+  Launcher& launcher_for(const std::string& kind);
+  [[nodiscard]] JobRecord job_record_of(const db::RunRecord& run) const;
+  [[nodiscard]] static db::JobInfo job_info_of(const JobRecord& job);
+  [[nodiscard]] double t_end_s() const;
+
+  RunOptions options_;
+  db::Store store_;
+  db::CampaignRecord campaign_;
+  CampaignConfig config_;
+  std::filesystem::path runs_dir_;
+  std::unique_ptr<Launcher> launcher_;
+  std::map<std::string, std::unique_ptr<Launcher>> other_launchers_;
+  std::map<std::int64_t, Watch> watches_;
+  std::map<std::int64_t, std::int64_t> phase_ids_;  // phase index → phase id
+  // ΔV∞ the surrogate learns from each settled run (final rows are immutable, so this never goes stale).
+  std::map<std::int64_t, std::optional<double>> outcomes_;
+  std::set<std::int64_t> lost_waiting_;              // lost runs waiting for a free launcher slot
+  std::unique_ptr<ProgressReporter> progress_;
+  CampaignSummary summary_;
+  bool first_pass_ = true;
+  int max_active_ = 1;
+  std::chrono::steady_clock::time_point last_heartbeat_{};
+};
+
+}  // namespace deflect::campaign

@@ -1,0 +1,55 @@
+#pragma once
+// `deflect demo`: the hidden-truth inverse test of Kumamoto et al. (2022) end to end.
+//  1. a truth run with material parameters from the config's "truth" section;
+//  2. its ΔV (extrapolated exactly as the campaign extrapolates every run) becomes the observation;
+//  3. an inverse campaign, written without the "truth" section, searches for every parameter set that
+//     reproduces that ΔV with the real solver;
+//  4. the successful sets, their ranges and whether the truth lies inside them are printed.
+// Everything lands in one output folder, and a second call resumes where the first stopped.
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace CLI {
+class App;
+}
+
+namespace deflect::campaign {
+
+struct DemoOptions {
+  std::string config_path = "configs/demo.json";
+  std::string out_dir = "demo-out";
+  std::optional<int> cores;   // overrides the config's launcher core budget
+  bool fresh = false;         // delete out_dir first instead of resuming
+};
+
+struct TruthCheck {
+  std::string axis;
+  double truth = 0.0;
+  double successful_min = 0.0;
+  double successful_max = 0.0;
+  bool inside = false;
+};
+
+struct DemoSummary {
+  double observed_delta_v_m_s = 0.0;  // the truth run's ΔV, as the campaign would extrapolate it
+  double tolerance_m_s = 0.0;
+  bool observed_is_extrapolated = false;
+  int runs = 0;
+  int successes = 0;
+  std::vector<TruthCheck> truth_checks;  // empty when nothing succeeded
+  bool truth_inside_ranges = false;
+  double nearest_success_distance = 0.0;  // unit-cube distance from the truth to the nearest success
+  std::string db_path;
+  std::string report_path;
+  double wall_time_s = 0.0;
+};
+
+/// Runs (or resumes) the demo; prints its progress and results on `out`.
+DemoSummary run_demo(const DemoOptions& options, std::ostream& out);
+
+/// Registers `deflect demo`.
+void add_demo_command(CLI::App& app);
+
+}  // namespace deflect::campaign

@@ -1,0 +1,51 @@
+#pragma once
+// Planning one scan: a pure function of the config, the scan's position and the runs known so far.
+// The scan's random numbers come from sampling::scan_seed(campaign seed, scan index) alone, so a
+// campaign that is interrupted and resumed plans exactly what an uninterrupted one would.
+#include "deflect/campaign/config.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace deflect::campaign {
+
+/// A run already planned, in the campaign's axis order, with what it taught (if it has ended).
+struct KnownRun {
+  std::vector<double> parameters;         // physical values, campaign axis order
+  std::optional<double> delta_v_inf_m_s;  // the value the surrogate learns; empty: not ended or failed
+};
+
+/// Where a scan sits in the campaign.
+struct ScanPosition {
+  int phase = 0;           // index into CampaignConfig::phases
+  int scan_in_phase = 0;   // 0-based
+  int scan_index = 0;      // 0-based, campaign-wide (seeds the RNG)
+};
+
+struct ScanPlan {
+  ScanPosition position;
+  std::uint64_t seed = 0;
+  std::string kind;                            // "random" | "latin_hypercube" | "surrogate"
+  std::vector<std::vector<double>> points;     // physical values, campaign axis order
+  nlohmann::json summary = nlohmann::json();   // the surrogate and the selection (null for a design)
+  std::int64_t candidate_count = 0;            // candidates the surrogate predicted inside the window
+};
+
+/// The scans the phases ask for, in order; the campaign runs them one after the other.
+[[nodiscard]] std::vector<ScanPosition> scan_sequence(const CampaignConfig& config);
+
+/// Plans one scan. The first scan of a phase with first_scan_runs > 0 is a design (random or Latin
+/// hypercube) of that many runs; any other scan fits the surrogate on the ended runs (inputs in
+/// the phase's unit cube), keeps candidates predicted inside the target window and picks
+/// clamp(found, batch.min, batch.max) of them by best-candidate against every run planned so far.
+/// When the surrogate finds fewer than batch.min, the rest are explored by best-candidate from
+/// uniform draws; with fewer than two ended runs to learn from the scan is a random design of
+/// batch.max. At most max_new_runs points are returned (the campaign budget; < 0: no limit).
+[[nodiscard]] ScanPlan plan_scan(const CampaignConfig& config, const ScanPosition& position,
+                                 const std::vector<KnownRun>& known, int max_new_runs = -1);
+
+}  // namespace deflect::campaign

@@ -1,0 +1,170 @@
+// Command-line side of `deflect campaign new|run` and `deflect extrapolate` (docs/campaign.md).
+#include "deflect/campaign/campaign.hpp"
+
+#include "deflect/extrapolate/history_fit.hpp"
+#include "deflect/solver/config.hpp"
+#include "deflect/solver/output.hpp"
+#include "deflect/solver/run.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+
+namespace deflect::campaign {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// Errors become CLI exit codes: 2 for a bad config or argument, 1 for anything else.
+void reporting_errors(const std::function<void()>& body) {
+  try {
+    body();
+  } catch (const CLI::Error&) {
+    throw;
+  } catch (const solver::ConfigError& e) {
+    std::cerr << "deflect: config error: " << e.what() << "\n";
+    throw CLI::RuntimeError(2);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "deflect: " << e.what() << "\n";
+    throw CLI::RuntimeError(2);
+  } catch (const std::exception& e) {
+    std::cerr << "deflect: error: " << e.what() << "\n";
+    throw CLI::RuntimeError(1);
+  }
+}
+
+CLI::App* campaign_group(CLI::App& app) {
+  try {
+    return app.get_subcommand("campaign");
+  } catch (const CLI::OptionNotFound&) {
+    return app.add_subcommand("campaign", "Create, run and inspect campaigns");
+  }
+}
+
+solver::output::HistoryData read_any_history(const std::string& path) {
+  fs::path p(path);
+  if (fs::is_directory(p)) p /= "history.h5";
+  if (p.extension() == ".csv") return solver::output::read_history_csv(p.string());
+  const fs::path csv = solver::output::history_csv_path_for(p.string());
+  try {
+    return solver::output::read_history(p.string());
+  } catch (const std::exception&) {
+    if (fs::exists(csv)) return solver::output::read_history_csv(csv.string());
+    throw;
+  }
+}
+
+void extrapolate_command(const std::string& path, const std::string& quantity, bool json) {
+  const auto data = read_any_history(path);
+  const auto column = [&](const std::string& name) -> std::optional<std::size_t> {
+    const auto it = std::find(data.names.begin(), data.names.end(), name);
+    if (it == data.names.end()) return std::nullopt;
+    return static_cast<std::size_t>(it - data.names.begin());
+  };
+  const auto t = column("time") ? column("time") : column("t");
+  const auto y = column(quantity);
+  if (!t || !y) throw std::invalid_argument(path + ": the history has no 'time' or '" + quantity + "' column");
+  std::vector<double> times, values;
+  for (const auto& row : data.rows) {
+    if (row.size() <= std::max(*t, *y)) continue;
+    if (!times.empty() && row[*t] <= times.back()) continue;
+    times.push_back(row[*t]);
+    values.push_back(row[*y]);
+  }
+  const auto fit = extrapolate::fit_history(times, values);
+  if (json) {
+    nlohmann::json out = extrapolate::to_json(fit);
+    out["quantity"] = quantity;
+    out["history"] = path;
+    std::cout << out.dump() << "\n";
+    return;
+  }
+  const std::string unit = quantity == "delta_v" ? " m/s" : "";
+  std::cout << std::setprecision(6) << quantity << "(inf) = " << fit.asymptote << " +- " << fit.asymptote_stderr << unit
+            << "  (" << (fit.chosen ? extrapolate::model_name(fit.chosen->model) : "no fit") << ", " << fit.point_count
+            << " samples to t = " << fit.t_max << " s, " << (fit.trustworthy ? "trustworthy" : "NOT trustworthy")
+            << ")\n";
+  for (const auto& problem : fit.problems) std::cout << "  - " << problem << "\n";
+}
+
+}  // namespace
+
+void add_campaign_commands(CLI::App& app) {
+  CLI::App* group = campaign_group(app);
+
+  struct NewArgs {
+    std::string config, db;
+  };
+  auto new_args = std::make_shared<NewArgs>();
+  auto* create = group->add_subcommand("new", "Validate a campaign config and store it in a new campaign database");
+  create->add_option("config", new_args->config, "Run spec with a \"campaign\" section (JSON)")->required()->check(CLI::ExistingFile);
+  create->add_option("--db", new_args->db, "Campaign database (SQLite; created when absent)")->required();
+  create->callback([new_args] {
+    reporting_errors([&] {
+      const auto id = create_campaign(new_args->config, new_args->db);
+      const auto config = load_campaign_config(new_args->config);
+      int scans = 0;
+      for (const auto& phase : config.phases) scans += phase.scans;
+      std::cout << "created campaign '" << config.name << "' (id " << id << ") in " << new_args->db << ": "
+                << config.phases.size() << " phases, " << scans << " scans, " << config.axis_names.size()
+                << " axes; target dV " << config.target_delta_v_m_s << " +- " << config.tolerance_m_s
+                << " m/s\nnext: deflect campaign run --db " << new_args->db << "\n";
+    });
+  });
+
+  struct RunArgs {
+    std::string db, launcher, log = "auto";
+    int cores = 0;
+    double poll_interval_s = 0.0;
+  };
+  auto run_args = std::make_shared<RunArgs>();
+  auto* run = group->add_subcommand("run", "Run or resume the campaign of a database (reconciles first)");
+  run->add_option("--db", run_args->db, "Campaign database (SQLite)")->required()->check(CLI::ExistingFile);
+  run->add_option("--launcher", run_args->launcher, "inprocess, local or slurm (default: the config's)")
+      ->check(CLI::IsMember({"inprocess", "local", "slurm"}));
+  run->add_option("--cores", run_args->cores, "Core budget of the local launcher (default: the config's)")
+      ->check(CLI::Range(1, 1'000'000));
+  run->add_option("--poll-interval", run_args->poll_interval_s, "Seconds between monitor passes (default: the config's)")
+      ->check(CLI::Range(0.001, 3600.0));
+  run->add_option("--log", run_args->log, "auto (live line on a terminal, JSON lines otherwise), live, json or quiet")
+      ->check(CLI::IsMember({"auto", "live", "json", "quiet"}));
+  run->callback([run_args] {
+    reporting_errors([&] {
+      RunOptions options;
+      options.db_path = run_args->db;
+      if (!run_args->launcher.empty()) options.launcher_kind = run_args->launcher;
+      if (run_args->cores > 0) options.cores = run_args->cores;
+      if (run_args->poll_interval_s > 0) options.poll_interval_s = run_args->poll_interval_s;
+      options.log_style = run_args->log == "live"    ? LogStyle::live
+                          : run_args->log == "json"  ? LogStyle::structured
+                          : run_args->log == "quiet" ? LogStyle::quiet
+                                                     : LogStyle::automatic;
+      // SIGINT / SIGTERM end the loop cleanly; local and Slurm jobs keep running and are adopted
+      // by the next `deflect campaign run`.
+      solver::install_stop_signal_handlers();
+      options.should_stop = [] { return solver::stop_signal_received(); };
+      const auto summary = run_campaign(options);
+      print_summary(std::cout, summary);
+    });
+  });
+
+  struct ExtrapolateArgs {
+    std::string history, quantity = "delta_v";
+    bool json = false;
+  };
+  auto ex_args = std::make_shared<ExtrapolateArgs>();
+  auto* extrapolate = app.add_subcommand("extrapolate", "Fit a run's dV(t) (or beta(t)) history and print its value at t -> inf");
+  extrapolate->add_option("history", ex_args->history, "history.h5, its .csv sidecar, or a run folder")->required()->check(CLI::ExistingPath);
+  extrapolate->add_option("--quantity", ex_args->quantity, "delta_v or beta")->check(CLI::IsMember({"delta_v", "beta"}));
+  extrapolate->add_flag("--json", ex_args->json, "Print the fit as one JSON object");
+  extrapolate->callback([ex_args] {
+    reporting_errors([&] { extrapolate_command(ex_args->history, ex_args->quantity, ex_args->json); });
+  });
+}
+
+}  // namespace deflect::campaign

@@ -1,0 +1,173 @@
+// One scan's plan: design or surrogate → candidates → best-candidate (docs/campaign.md, "Planning").
+#include "deflect/campaign/plan.hpp"
+
+#include "deflect/sampling/best_candidate.hpp"
+#include "deflect/sampling/designs.hpp"
+#include "deflect/sampling/random.hpp"
+#include "deflect/surrogate/candidates.hpp"
+#include "deflect/surrogate/forest.hpp"
+#include "deflect/surrogate/regression_tree.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace deflect::campaign {
+
+namespace {
+
+using sampling::PointSet;
+
+PointSet to_unit_rows(const sampling::ParameterSpace& space, const std::vector<std::vector<double>>& physical) {
+  PointSet out(static_cast<Eigen::Index>(physical.size()), static_cast<Eigen::Index>(space.dimension()));
+  for (std::size_t r = 0; r < physical.size(); ++r) {
+    const Eigen::VectorXd u = space.to_unit(physical[r]);
+    out.row(static_cast<Eigen::Index>(r)) = u.transpose();
+  }
+  return out;
+}
+
+std::vector<std::vector<double>> to_physical_rows(const sampling::ParameterSpace& space, const PointSet& unit) {
+  std::vector<std::vector<double>> out;
+  for (Eigen::Index r = 0; r < unit.rows(); ++r) {
+    const Eigen::VectorXd p = space.to_physical(std::span<const double>(unit.row(r).data(), space.dimension()));
+    out.emplace_back(p.data(), p.data() + p.size());
+  }
+  return out;
+}
+
+PointSet stack(const PointSet& a, const PointSet& b) {
+  if (a.rows() == 0) return b;
+  if (b.rows() == 0) return a;
+  PointSet out(a.rows() + b.rows(), a.cols());
+  out.topRows(a.rows()) = a;
+  out.bottomRows(b.rows()) = b;
+  return out;
+}
+
+int clamp_to_budget(int wanted, int max_new_runs) { return max_new_runs < 0 ? wanted : std::min(wanted, max_new_runs); }
+
+// Farthest-first picks from a fresh uniform pool: exploration when the surrogate offers too few.
+PointSet explore(const sampling::ParameterSpace& space, sampling::Rng& rng, const PointSet& existing, std::size_t k) {
+  const std::size_t pool_size = std::max<std::size_t>(200, 20 * k);
+  const PointSet pool = sampling::random_design(space, pool_size, rng);
+  return sampling::take_rows(pool, sampling::select_best_candidates(pool, existing, k).indices);
+}
+
+ScanPlan design_scan(const PhaseConfig& phase, sampling::Rng& rng, ScanPlan plan, int runs, const std::string& kind) {
+  plan.kind = kind;
+  if (runs <= 0) return plan;
+  const auto n = static_cast<std::size_t>(runs);
+  const PointSet unit = kind == "latin_hypercube" ? sampling::latin_hypercube(phase.space, n, rng)
+                                                  : sampling::random_design(phase.space, n, rng);
+  plan.points = to_physical_rows(phase.space, unit);
+  return plan;
+}
+
+}  // namespace
+
+std::vector<ScanPosition> scan_sequence(const CampaignConfig& config) {
+  std::vector<ScanPosition> out;
+  int index = 0;
+  for (std::size_t p = 0; p < config.phases.size(); ++p) {
+    for (int s = 0; s < config.phases[p].scans; ++s) out.push_back({static_cast<int>(p), s, index++});
+  }
+  return out;
+}
+
+ScanPlan plan_scan(const CampaignConfig& config, const ScanPosition& position, const std::vector<KnownRun>& known,
+                   int max_new_runs) {
+  const PhaseConfig& phase = config.phases.at(static_cast<std::size_t>(position.phase));
+  ScanPlan plan;
+  plan.position = position;
+  plan.seed = sampling::scan_seed(config.seed, position.scan_index);
+  sampling::Rng rng(plan.seed);
+
+  if (position.scan_in_phase == 0 && phase.first_scan_runs > 0) {
+    return design_scan(phase, rng, plan, clamp_to_budget(phase.first_scan_runs, max_new_runs), phase.first_scan_design);
+  }
+
+  std::vector<std::vector<double>> all_points, trained_points;
+  std::vector<double> targets;
+  for (const auto& run : known) {
+    all_points.push_back(run.parameters);
+    if (run.delta_v_inf_m_s && std::isfinite(*run.delta_v_inf_m_s)) {
+      trained_points.push_back(run.parameters);
+      targets.push_back(*run.delta_v_inf_m_s);
+    }
+  }
+  const PointSet existing = to_unit_rows(phase.space, all_points);
+  const PointSet inputs = to_unit_rows(phase.space, trained_points);
+  const Eigen::VectorXd y = Eigen::Map<const Eigen::VectorXd>(targets.data(), static_cast<Eigen::Index>(targets.size()));
+  // A tree needs two distinct samples; below that the surrogate can say nothing.
+  bool distinct = false;
+  for (Eigen::Index r = 1; r < inputs.rows() && !distinct; ++r) distinct = !inputs.row(r).isApprox(inputs.row(0), 0.0);
+  const int k_max = clamp_to_budget(phase.batch_max, max_new_runs);
+  if (!distinct || k_max <= 0) {
+    plan = design_scan(phase, rng, plan, k_max, "random");
+    plan.summary = {{"fallback", "fewer than two distinct ended runs to learn from"},
+                    {"training_runs", static_cast<std::int64_t>(targets.size())}};
+    return plan;
+  }
+
+  const auto sampler = [&](std::span<double> p) { sampling::draw_unit_point(phase.space, rng, p); };
+  surrogate::CandidateRequest request;
+  request.window = {config.window_low(), config.window_high()};
+  request.wanted = static_cast<std::size_t>(phase.candidates);
+  request.max_draws = static_cast<std::size_t>(phase.max_candidate_draws);
+  nlohmann::json summary = {{"model", config.surrogate.model}, {"training_runs", static_cast<std::int64_t>(targets.size())}};
+  surrogate::CandidateSet pool;
+  Eigen::VectorXd importances;
+  if (config.surrogate.model == "forest") {
+    surrogate::ForestParams params;
+    params.tree_count = static_cast<std::size_t>(config.surrogate.trees);
+    params.tree.max_depth = config.surrogate.max_depth;
+    params.tree.min_samples_leaf = static_cast<std::size_t>(config.surrogate.min_samples_leaf);
+    params.seed = rng();
+    const auto forest = surrogate::RandomForest::fit(inputs, y, params);
+    request.spread_multiplier = config.surrogate.spread_multiplier;
+    pool = surrogate::generate_candidates(forest, sampler, request);
+    importances = forest.feature_importances();
+    summary["trees"] = config.surrogate.trees;
+  } else {
+    surrogate::TreeParams params;
+    params.max_depth = config.surrogate.max_depth;
+    params.min_samples_leaf = static_cast<std::size_t>(config.surrogate.min_samples_leaf);
+    const auto tree = surrogate::RegressionTree::fit(inputs, y, params);
+    pool = surrogate::generate_candidates(tree, sampler, request);
+    importances = tree.feature_importances();
+    summary["depth"] = tree.depth();
+    summary["leaves"] = static_cast<std::int64_t>(tree.leaf_count());
+    summary["tree"] = tree.to_json();
+  }
+  nlohmann::json importance_json = nlohmann::json::object();
+  for (std::size_t a = 0; a < config.axis_names.size(); ++a) {
+    importance_json[config.axis_names[a]] = importances(static_cast<Eigen::Index>(a));
+  }
+  summary["feature_importances"] = importance_json;
+  summary["candidates_drawn"] = static_cast<std::int64_t>(pool.drawn);
+  summary["candidates_found"] = static_cast<std::int64_t>(pool.found());
+  summary["candidates_wanted"] = static_cast<std::int64_t>(pool.wanted);
+  plan.candidate_count = static_cast<std::int64_t>(pool.found());
+
+  const int k = std::min(std::clamp(static_cast<int>(pool.found()), phase.batch_min, phase.batch_max), k_max);
+  const auto from_pool = std::min<std::size_t>(static_cast<std::size_t>(k), pool.found());
+  PointSet picks(0, static_cast<Eigen::Index>(phase.space.dimension()));
+  double smallest_gap = std::numeric_limits<double>::infinity();
+  if (from_pool > 0) {
+    const auto selection = sampling::select_best_candidates(pool.points, existing, from_pool);
+    picks = sampling::take_rows(pool.points, selection.indices);
+    for (double d : selection.nearest_distance) smallest_gap = std::min(smallest_gap, d);
+  }
+  const auto explored = static_cast<std::size_t>(k) - from_pool;
+  if (explored > 0) picks = stack(picks, explore(phase.space, rng, stack(existing, picks), explored));
+  summary["picked_from_candidates"] = static_cast<std::int64_t>(from_pool);
+  summary["exploration_picks"] = static_cast<std::int64_t>(explored);
+  if (std::isfinite(smallest_gap)) summary["smallest_gap_unit"] = smallest_gap;
+  plan.kind = "surrogate";
+  plan.summary = summary;
+  plan.points = to_physical_rows(phase.space, picks);
+  return plan;
+}
+
+}  // namespace deflect::campaign

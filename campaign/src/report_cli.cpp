@@ -1,0 +1,75 @@
+// `deflect report`: open the database read-only, build the page, write it atomically.
+#include "deflect/campaign/report.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <unistd.h>
+
+namespace deflect::campaign {
+
+ReportSummary write_report(const ReportOptions& options) {
+  db::OpenOptions open;
+  open.read_only = true;
+  open.create = false;
+  if (!std::filesystem::exists(options.db_path)) throw db::NotFoundError(options.db_path + ": no such database");
+  const auto store = db::Store::open(options.db_path, open);
+  db::CampaignRecord campaign;
+  if (options.campaign.empty()) {
+    campaign = store.only_campaign();
+  } else {
+    const auto found = store.find_campaign(options.campaign);
+    if (!found) throw db::NotFoundError(options.db_path + ": no campaign named '" + options.campaign + "'");
+    campaign = *found;
+  }
+  const auto data = report_data(store, campaign.id, options);
+  const auto page = report_html(data);
+
+  const std::filesystem::path out(options.output_path);
+  const auto tmp = out.string() + ".tmp" + std::to_string(::getpid());
+  {
+    std::ofstream file(tmp, std::ios::binary);
+    file << page;
+    if (!file.flush()) throw std::runtime_error("cannot write " + tmp);
+  }
+  std::filesystem::rename(tmp, out);
+
+  ReportSummary summary;
+  summary.bytes = page.size();
+  summary.plots = 4;
+  for (const auto& run : data.at("runs")) {
+    summary.runs += 1;
+    summary.successful += run.at("successful").get<bool>() ? 1 : 0;
+    summary.plots += run.at("history").at("t").empty() ? 0 : 1;
+  }
+  return summary;
+}
+
+void register_report_command(CLI::App& app) {
+  auto options = std::make_shared<ReportOptions>();
+  auto* report = app.add_subcommand("report", "Write a self-contained HTML report of a campaign (figures and tables)");
+  report->add_option("--db", options->db_path, "Campaign database (opened read-only)")->required();
+  report->add_option("-o,--out", options->output_path, "HTML file to write")->capture_default_str();
+  report->add_option("--campaign", options->campaign, "Campaign name (default: the database's only campaign)");
+  report->callback([options] {
+    try {
+      const auto summary = write_report(*options);
+      std::cout << "deflect report: " << options->output_path << " (" << summary.runs << " runs, " << summary.successful
+                << " successful, " << summary.plots << " plots, " << summary.bytes / 1024 << " KiB)\n";
+    } catch (const db::NotFoundError& e) {
+      std::cerr << "deflect report: " << e.what() << "\n";
+      throw CLI::RuntimeError(2);
+    } catch (const db::DbError& e) {
+      std::cerr << "deflect report: " << e.what() << "\n";
+      throw CLI::RuntimeError(2);
+    } catch (const std::exception& e) {
+      std::cerr << "deflect report: error: " << e.what() << "\n";
+      throw CLI::RuntimeError(1);
+    }
+  });
+}
+
+}  // namespace deflect::campaign

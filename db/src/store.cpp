@@ -1,0 +1,204 @@
+// Opening a database (checks, journal mode, migration) and transactions.
+#include "deflect/db/store.hpp"
+
+#include "deflect/version.hpp"
+#include "detail/schema.hpp"
+#include "detail/statement.hpp"
+#include "detail/store_impl.hpp"
+
+#include <chrono>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+namespace deflect::db {
+
+namespace detail {
+double now_unix_s() {
+  using namespace std::chrono;
+  return duration<double>(system_clock::now().time_since_epoch()).count();
+}
+}  // namespace detail
+
+void Store::Impl::require_writer(const char* what) const {
+  if (read_only) throw ContractError(std::string(what) + ": the database " + path + " is open read-only");
+  if (!lock_held)
+    throw ContractError(std::string(what) + ": this process does not hold the writer lock of " + path +
+                        " (only the campaign process writes the database)");
+}
+
+const std::vector<std::string>& Store::Impl::axes(std::int64_t campaign_id) {
+  if (const auto it = axes_of_campaign.find(campaign_id); it != axes_of_campaign.end()) return it->second;
+  detail::Statement s(db, "SELECT axis_names_json FROM campaigns WHERE id = ?1");
+  s.bind(1, campaign_id);
+  if (!s.step()) throw NotFoundError("no campaign with id " + std::to_string(campaign_id) + " in " + path);
+  auto names = nlohmann::json::parse(s.text(0)).get<std::vector<std::string>>();
+  return axes_of_campaign.emplace(campaign_id, std::move(names)).first->second;
+}
+
+namespace {
+
+JournalMode apply_journal_mode(sqlite3* db, const std::string& path, JournalMode wanted) {
+  if (wanted == JournalMode::automatic)
+    wanted = detail::on_network_file_system(path) ? JournalMode::rollback : JournalMode::wal;
+  const char* pragma = wanted == JournalMode::wal ? "PRAGMA journal_mode = WAL" : "PRAGMA journal_mode = DELETE";
+  detail::Statement s(db, pragma);
+  const std::string got = s.step() ? s.text(0) : "";
+  if ((wanted == JournalMode::wal) != (got == "wal"))
+    throw DbError(path + ": could not set journal_mode " + to_string(wanted) + " (SQLite answered '" + got + "')");
+  return wanted;
+}
+
+JournalMode read_journal_mode(sqlite3* db) {
+  detail::Statement s(db, "PRAGMA journal_mode");
+  return (s.step() && s.text(0) == "wal") ? JournalMode::wal : JournalMode::rollback;
+}
+
+// Checks that an opened file is ours (or empty) before anything is written to it.
+void check_is_deflect(sqlite3* db, const std::string& path, bool& empty, int& version) {
+  try {
+    empty = detail::has_no_tables(db);
+  } catch (const NotADeflectDbError&) {
+    throw NotADeflectDbError(path + ": not a deflect database (not an SQLite file at all)");
+  }
+  version = detail::user_version(db);
+  if (empty) return;
+  if (detail::application_id(db) != detail::deflect_application_id)
+    throw NotADeflectDbError(path + ": not a deflect database (an SQLite file of another application; "
+                                    "application_id is not 'dflt')");
+  if (version > Store::current_schema_version)
+    throw SchemaTooNewError(path + ": written with schema version " + std::to_string(version) +
+                                ", but this deflect reads versions up to " +
+                                std::to_string(Store::current_schema_version) + "; use a newer deflect",
+                            version, Store::current_schema_version);
+}
+
+}  // namespace
+
+Store Store::open(const std::string& path, const OpenOptions& options) {
+  auto impl = std::make_unique<Impl>();
+  impl->path = path;
+  impl->memory = path == ":memory:";
+  impl->read_only = options.read_only;
+  if (!impl->memory && !std::filesystem::exists(path) && (options.read_only || !options.create))
+    throw NotFoundError(path + ": no such database");
+  const int flags = options.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+  const int code = sqlite3_open_v2(path.c_str(), &impl->db, flags, nullptr);
+  if (code != SQLITE_OK) detail::throw_sqlite(impl->db, code, "opening " + path);
+  sqlite3_extended_result_codes(impl->db, 1);
+  sqlite3_busy_timeout(impl->db, options.busy_timeout_ms);
+
+  bool empty = false;
+  int version = 0;
+  check_is_deflect(impl->db, path, empty, version);
+  if (options.read_only) {
+    if (empty) throw NotADeflectDbError(path + ": not a deflect database (it has no tables)");
+    if (version < current_schema_version)
+      throw DbError(path + ": schema version " + std::to_string(version) + " is older than this deflect's " +
+                    std::to_string(current_schema_version) +
+                    "; open it once read-write (deflect campaign run/status) to migrate it");
+    impl->journal = read_journal_mode(impl->db);
+  } else {
+    impl->journal = impl->memory ? JournalMode::rollback : apply_journal_mode(impl->db, path, options.journal);
+    detail::exec(impl->db, "PRAGMA synchronous = FULL");
+  }
+  detail::exec(impl->db, "PRAGMA foreign_keys = ON");
+
+  Store store(std::move(impl));
+  if (!options.read_only && version < current_schema_version) {
+    // The whole migration is one transaction: a crash leaves the old version intact.
+    detail::exec(store.impl_->db, "BEGIN IMMEDIATE");
+    try {
+      const std::string created_by = std::string("deflect ") + version_string + " (" + git_revision + ")";
+      detail::migrate(store.impl_->db, empty ? 0 : version, current_schema_version, created_by);
+      detail::exec(store.impl_->db, "COMMIT");
+    } catch (...) {
+      detail::exec(store.impl_->db, "ROLLBACK");
+      throw;
+    }
+  }
+  if (!options.read_only && options.writer_lock) store.acquire_writer_lock(options.stale_lock_after_s);
+  return store;
+}
+
+Store Store::open_memory() { return open(":memory:"); }
+
+Store::Store(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Store::Store(Store&&) noexcept = default;
+Store& Store::operator=(Store&& other) noexcept {
+  if (this != &other) {
+    if (impl_ && impl_->lock_held) {
+      try {
+        release_writer_lock();
+      } catch (...) {  // the lock row goes stale and is taken over later; never throw here
+      }
+    }
+    impl_ = std::move(other.impl_);
+  }
+  return *this;
+}
+Store::~Store() {
+  if (impl_ && impl_->lock_held) {
+    try {
+      release_writer_lock();
+    } catch (...) {  // as above: a stale lock is recognised by the next opener
+    }
+  }
+}
+
+const std::string& Store::path() const { return impl_->path; }
+bool Store::is_memory() const { return impl_->memory; }
+bool Store::is_read_only() const { return impl_->read_only; }
+int Store::schema_version() const { return detail::user_version(impl_->db); }
+JournalMode Store::journal_mode() const { return impl_->journal; }
+sqlite3* Store::native_handle() const { return impl_->db; }
+
+std::string Store::deflect_version_created() const {
+  detail::Statement s(impl_->db, "SELECT value FROM meta WHERE key = 'created_by'");
+  return s.step() ? s.text(0) : "";
+}
+
+// --- transactions -------------------------------------------------------------------------------
+
+Store::Transaction::Transaction(Store& store) : store_(&store), depth_(store.impl_->transaction_depth) {
+  auto* db = store.impl_->db;
+  if (depth_ == 0)
+    detail::exec(db, store.impl_->read_only ? "BEGIN" : "BEGIN IMMEDIATE");
+  else
+    detail::exec(db, "SAVEPOINT deflect_" + std::to_string(depth_));
+  ++store.impl_->transaction_depth;
+}
+
+Store::Transaction::Transaction(Transaction&& other) noexcept
+    : store_(other.store_), depth_(other.depth_), done_(other.done_) {
+  other.done_ = true;
+}
+
+void Store::Transaction::commit() {
+  if (done_) throw ContractError("transaction committed twice");
+  auto* db = store_->impl_->db;
+  if (depth_ == 0)
+    detail::exec(db, "COMMIT");
+  else
+    detail::exec(db, "RELEASE deflect_" + std::to_string(depth_));
+  done_ = true;
+  --store_->impl_->transaction_depth;
+}
+
+Store::Transaction::~Transaction() {
+  if (done_) return;
+  auto* db = store_->impl_->db;
+  try {
+    if (depth_ == 0) {
+      detail::exec(db, "ROLLBACK");
+    } else {
+      const std::string name = "deflect_" + std::to_string(depth_);
+      detail::exec(db, "ROLLBACK TO " + name + "; RELEASE " + name);
+    }
+  } catch (...) {  // SQLite already rolled back (e.g. after SQLITE_FULL); nothing more to undo
+  }
+  --store_->impl_->transaction_depth;
+}
+
+Store::Transaction Store::transaction() { return Transaction(*this); }
+
+}  // namespace deflect::db

@@ -1,0 +1,96 @@
+// Issue 4 item 6, on the tiny config: each of the seven inverse parameters moved across its range
+// (configs/paper/search_spaces.json, "strong intact rock" phase, low and high end) with the others fixed.
+// Each must change Delta V or the damaged mass fraction by more than the run-to-run noise (the spread
+// over three flaw seeds at the base point). The paper's signs (|Delta V| up with porosity; Delta V and
+// beta down with Y_s0 and G_s0) are printed and reported (CHECK_NOFAIL): at this resolution two of them disagree. Slow-ish: 17 runs of ~2 s.
+#include "run_test_support.hpp"
+
+#include "deflect/solver/run.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <iostream>
+
+using namespace deflect;
+using namespace deflect::test_run;
+
+namespace {
+
+struct Outcome {
+  double delta_v = 0, beta = 0, damaged = 0;
+};
+
+Outcome run_variant(const ScratchDirectory& scratch, const std::string& name, const std::string& pointer, double value,
+                    long seed = 1) {
+  auto spec = read_json(std::string(DEFLECT_SOURCE_DIR) + "/configs/demo_tiny.json");
+  spec["problem"]["shape"]["file"] =
+      std::string(DEFLECT_SOURCE_DIR) + "/configs/shapes/simplify_dimorphos_g_1940mm_spc_obj_0000n00000_v004.obj";
+  if (!pointer.empty()) spec[nlohmann::json::json_pointer(pointer)] = value;
+  spec["controls"]["seed"] = seed;
+  spec["controls"]["final_checkpoint"] = false;
+  const std::string path = scratch.file(name + ".json");
+  write_json(path, spec);
+  solver::SolveRequest request;
+  request.spec_path = path;
+  request.out_dir = scratch.file(name);
+  const auto solved = solver::solve(request, MPI_COMM_WORLD);
+  REQUIRE(solved.status == solver::RunStatus::finished);
+  const auto& m = solved.result["metrics"];
+  return {m["delta_v_m_s"].get<double>(), m["beta"].get<double>(), m["damaged_mass_fraction"].get<double>()};
+}
+
+}  // namespace
+
+TEST_CASE("sensitivity of Delta V and damage to the seven inverse parameters (tiny config)", "[run][sensitivity]") {
+  ScratchDirectory scratch;
+  // Run-to-run noise: the same point with three flaw seeds.
+  std::vector<Outcome> seeds;
+  for (long seed : {1, 2, 3}) seeds.push_back(run_variant(scratch, "seed" + std::to_string(seed), "", 0, seed));
+  double noise_dv = 0, noise_damage = 0;
+  for (const auto& a : seeds)
+    for (const auto& b : seeds) {
+      noise_dv = std::max(noise_dv, std::abs(a.delta_v - b.delta_v));
+      noise_damage = std::max(noise_damage, std::abs(a.damaged - b.damaged));
+    }
+  std::printf("run-to-run noise over 3 flaw seeds: |dDV| %.3e m/s, |d damaged fraction| %.3e\n", noise_dv, noise_damage);
+
+  struct Axis {
+    const char* name;
+    const char* pointer;
+    double low, high;
+    int paper_sign_dv;  // sign of d(DV)/d(parameter) reported by the paper (0: none); DV < 0 here
+  };
+  const std::vector<Axis> axes{
+      {"Y_s0_Pa", "/target/material/strength/Y_s0_Pa", 1.0e6, 1.5849e8, +1},  // DV (negative) rises to 0: |DV| down
+      {"Y_d0_Pa", "/target/material/strength/Y_d0_Pa", 1.0e2, 1.0e6, 0},
+      {"G_s0_Pa", "/target/material/strength/G_s0_Pa", 1.0e8, 1.0e11, +1},
+      {"G_d0_Pa", "/target/material/strength/G_d0_Pa", 1.0e6, 1.0e9, 0},
+      {"P_min_Pa", "/target/material/damage/P_min_Pa", -1.0e3, -1.0e8, 0},  // >= |P_d_min| = 100 Pa
+      {"P_d_min_Pa", "/target/material/damage/P_d_min_Pa", -1.0e-1, -1.0e5, 0},
+      {"porosity", "/target/material/porosity/porosity", 0.05, 0.70, -1}};  // |DV| up with porosity
+  std::printf("%-11s %12s %12s %12s %12s %9s %9s %s\n", "parameter", "low", "high", "DV_low", "DV_high", "dmg_low",
+              "dmg_high", "significant");
+  int failures = 0;
+  for (const auto& axis : axes) {
+    const Outcome lo = run_variant(scratch, std::string(axis.name) + "_lo", axis.pointer, axis.low);
+    const Outcome hi = run_variant(scratch, std::string(axis.name) + "_hi", axis.pointer, axis.high);
+    const bool dv_moves = std::abs(hi.delta_v - lo.delta_v) > noise_dv;
+    const bool damage_moves = std::abs(hi.damaged - lo.damaged) > noise_damage;
+    std::printf("%-11s %12.4g %12.4g %12.5g %12.5g %9.4f %9.4f %s\n", axis.name, axis.low, axis.high, lo.delta_v,
+                hi.delta_v, lo.damaged, hi.damaged, dv_moves || damage_moves ? "yes" : "NO");
+    INFO(axis.name);
+    CHECK((dv_moves || damage_moves));
+    if (axis.paper_sign_dv != 0) {
+      const double slope_sign = (hi.delta_v - lo.delta_v) > 0 ? 1.0 : -1.0;
+      if (slope_sign != axis.paper_sign_dv) {
+        ++failures;
+        std::printf("  %s: the sign of d(DV) differs from the paper's\n", axis.name);
+      }
+      // Reported, not enforced: at the tiny config's ~1 m resolution the Y_s0 and G_s0 signs come out
+      // opposite to the paper's (see docs/run-contract.md); CHECK_NOFAIL keeps that visible in every run.
+      CHECK_NOFAIL(slope_sign == axis.paper_sign_dv);
+    }
+  }
+  std::printf("sign disagreements with the paper: %d\n", failures);
+}
