@@ -153,6 +153,32 @@ std::vector<TruthCheck> check_truth(const QueryResult& successful, const std::ve
   return checks;
 }
 
+nlohmann::json to_json(const DemoSummary& summary) {
+  nlohmann::json checks = nlohmann::json::array();
+  for (const auto& c : summary.truth_checks)
+    checks.push_back({{"axis", c.axis}, {"truth", c.truth}, {"successful_min", c.successful_min},
+                      {"successful_max", c.successful_max}, {"inside", c.inside}});
+  nlohmann::json scans = nlohmann::json::array();
+  for (const auto& [id, scan] : summary.scans)
+    scans.push_back({{"scan_id", id}, {"runs", scan.runs}, {"successes", scan.successes},
+                     {"stopped_early", scan.stopped_early}});
+  return {{"observed_delta_v_m_s", summary.observed_delta_v_m_s},
+          {"tolerance_m_s", summary.tolerance_m_s},
+          {"observed_is_extrapolated", summary.observed_is_extrapolated},
+          {"runs", summary.runs},
+          {"successes", summary.successes},
+          {"truth_checks", checks},
+          {"truth_inside_ranges", summary.truth_inside_ranges},
+          {"nearest_success_distance", std::isfinite(summary.nearest_success_distance)
+                                           ? nlohmann::json(summary.nearest_success_distance)
+                                           : nlohmann::json(nullptr)},
+          {"scans", scans},
+          {"simulated_time_saved_s", summary.simulated_time_saved_s},
+          {"db_path", summary.db_path},
+          {"report_path", summary.report_path},
+          {"wall_time_s", summary.wall_time_s}};
+}
+
 }  // namespace
 
 DemoSummary run_demo(const DemoOptions& options, std::ostream& out) {
@@ -212,6 +238,14 @@ DemoSummary run_demo(const DemoOptions& options, std::ostream& out) {
     summary.runs = campaign_summary.runs;
     summary.successes = static_cast<int>(successful.rows.size());
     summary.truth_checks = check_truth(successful, provisional.axis_names, truth);
+    const auto campaign_record = select_campaign(store, "");
+    for (const auto& row : load_rows(store, campaign_record)) {
+      auto& scan = summary.scans[row.run.scan_id];
+      ++scan.runs;
+      scan.successes += row.success ? 1 : 0;
+      scan.stopped_early += row.run.state == db::RunState::stopped_early ? 1 : 0;
+    }
+    summary.simulated_time_saved_s = campaign_summary.simulated_time_saved_s;
     summary.truth_inside_ranges = !summary.truth_checks.empty();
     for (const auto& check : summary.truth_checks) summary.truth_inside_ranges &= check.inside;
     // Distance in the unit cube of phase 1's space: how close the campaign came to the truth itself.
@@ -247,6 +281,8 @@ DemoSummary run_demo(const DemoOptions& options, std::ostream& out) {
   }
   out << "[demo] " << summary.successes << " successful of " << summary.runs << " runs; wall time " << std::fixed
       << std::setprecision(0) << summary.wall_time_s << " s\n";
+  write_json_atomically(out_dir / "demo_summary.json", to_json(summary));
+  out << "[demo] summary:  " << (out_dir / "demo_summary.json").string() << "\n";
   out << "[demo] database: " << summary.db_path << "\n[demo] report:   " << summary.report_path << "\n";
   return summary;
 }

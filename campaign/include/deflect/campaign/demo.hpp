@@ -6,7 +6,9 @@
 //     reproduces that ΔV with the real solver;
 //  4. the successful sets, their ranges and whether the truth lies inside them are printed.
 // Everything lands in one output folder, and a second call resumes where the first stopped.
+#include <cstdint>
 #include <iosfwd>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,6 +43,13 @@ struct DemoSummary {
   std::vector<TruthCheck> truth_checks;  // empty when nothing succeeded
   bool truth_inside_ranges = false;
   double nearest_success_distance = 0.0;  // unit-cube distance from the truth to the nearest success
+  struct ScanCounts {
+    int runs = 0;
+    int successes = 0;
+    int stopped_early = 0;
+  };
+  std::map<std::int64_t, ScanCounts> scans;  // by scan id
+  double simulated_time_saved_s = 0.0;        // by early stops
   std::string db_path;
   std::string report_path;
   double wall_time_s = 0.0;
