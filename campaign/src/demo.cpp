@@ -54,7 +54,9 @@ void make_files_absolute(nlohmann::json& node, const fs::path& config_dir) {
   const fs::path path(node.get<std::string>());
   if (path.empty() || path.is_absolute() || !path.has_extension()) return;
   std::vector<fs::path> bases;
-  for (fs::path dir = fs::absolute(config_dir); !dir.empty(); dir = dir.parent_path()) {
+  // A bare file name has an empty parent path: its folder is the working directory.
+  for (fs::path dir = config_dir.empty() ? fs::current_path() : fs::absolute(config_dir); !dir.empty();
+       dir = dir.parent_path()) {
     bases.push_back(dir);
     if (dir == dir.root_path()) break;
   }

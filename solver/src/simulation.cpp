@@ -28,6 +28,7 @@ NumericsConfig numerics_from_json(ConfigSection s) {
   n.stress_rotation =
       s.choice("stress_rotation", "jaumann", {"jaumann", "none"}) == "none" ? StressRotation::none : StressRotation::jaumann;
   n.correct_velocity_gradient = s.boolean("correct_velocity_gradient", n.correct_velocity_gradient);
+  n.min_density_fraction = s.number("min_density_fraction", n.min_density_fraction, 0.0, 1.0);
   auto visc = s.section("viscosity");
   n.viscosity.linear = visc.number("linear", n.viscosity.linear, 0.0, 10.0);
   n.viscosity.quadratic = visc.number("quadratic", n.viscosity.quadratic, 0.0, 20.0);
@@ -57,6 +58,7 @@ nlohmann::json to_json(const NumericsConfig& n) {
           {"artificial_stress", {{"epsilon", n.artificial_stress.epsilon}, {"exponent", n.artificial_stress.exponent}}},
           {"stress_rotation", n.stress_rotation == StressRotation::none ? "none" : "jaumann"},
           {"correct_velocity_gradient", n.correct_velocity_gradient},
+          {"min_density_fraction", n.min_density_fraction},
           {"viscosity",
            {{"linear", n.viscosity.linear}, {"quadratic", n.viscosity.quadratic}, {"epsilon", n.viscosity.epsilon}}},
           {"conductivity",
@@ -76,6 +78,14 @@ Simulation::Simulation(MPI_Comm comm, BoundaryBox box, NumericsConfig numerics, 
     if (!material.eos) throw std::invalid_argument("material '" + material.name + "' has no EOS");
     has_solids_ = has_solids_ || material.is_solid();
   }
+  for (const auto& material : materials_)
+    density_floor_.push_back(has_solids_ ? numerics_.min_density_fraction * material.eos->reference_density() : 0.0);
+}
+
+void Simulation::apply_density_floor(std::vector<double>& density) const {
+  if (!has_solids_) return;
+  const auto& material = store_.get<field::MaterialId>();
+  for (std::size_t i = 0; i < store_.n_owned(); ++i) density[i] = std::max(density[i], density_floor_[material[i]]);
 }
 
 void Simulation::group_by_material() {
@@ -309,9 +319,11 @@ void Simulation::step() {
   };
 
   kick(0.5 * dt);
+  if (integrate_density) apply_density_floor(rho_half);
   if (has_solids_) kick_solid_state(0.5 * dt, SolidUpdate::kick);
   for (std::size_t i = 0; i < store_.n_owned(); ++i) x[i] += dt * v_half[i];
   predict(0.5 * dt);
+  if (integrate_density) apply_density_floor(rho);
   if (has_solids_) kick_solid_state(0.5 * dt, SolidUpdate::predict);
   time_ += dt;
   ++step_;
@@ -320,6 +332,7 @@ void Simulation::step() {
 
   compute_derivatives();
   kick(0.5 * dt);
+  if (integrate_density) apply_density_floor(rho_half);
   if (has_solids_) kick_solid_state(0.5 * dt, SolidUpdate::kick);
   // The corrected end-of-step state equals the half-step state after the second kick.
   for (std::size_t i = 0; i < store_.n_owned(); ++i) {

@@ -49,6 +49,9 @@ struct NumericsConfig {
   ArtificialStressParameters artificial_stress;
   StressRotation stress_rotation = StressRotation::jaumann;
   bool correct_velocity_gradient = true;  // apply the linear correction matrix M_i where det M_i > 0.1
+  // Continuity density of a solid-run particle is kept >= this fraction of its material's reference
+  // density: a particle torn off at hypervelocity can otherwise integrate rho through zero.
+  double min_density_fraction = 1e-3;
 };
 
 /// Reads {"kernel", "nodes_per_h", "density", "cfl", "viscosity": {"linear","quadratic"}, ...}.
@@ -140,6 +143,8 @@ class Simulation {
   std::vector<Material> materials_;
   std::vector<std::vector<std::uint32_t>> material_members_;
   bool has_solids_ = false;
+  std::vector<double> density_floor_;  // [kg/m^3] per material (0: none)
+  void apply_density_floor(std::vector<double>& density) const;
   std::vector<double> matrix_density_;  // scratch of the EOS stage: alpha rho of porous particles
   ParticleStore store_;
   PairList pairs_;
