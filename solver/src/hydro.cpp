@@ -55,13 +55,7 @@ void hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel
     const Vec3 v_ij = v[i] - v[j];
     const double vr = v_ij.dot(r_ij);
 
-    double pi_ij = 0.0, mu = 0.0;
-    if (vr < 0.0) {
-      mu = h_ij * vr / (r2 + viscosity.epsilon * h_ij * h_ij);
-      const double c_bar = 0.5 * (c[i] + c[j]);
-      const double rho_bar = 0.5 * (rho[i] + rho[j]);
-      pi_ij = (-viscosity.linear * c_bar * mu + viscosity.quadratic * mu * mu) / rho_bar;
-    }
+    const auto [pi_ij, mu] = monaghan_gingold(viscosity, vr, r2, h_ij, c[i], c[j], rho[i], rho[j]);
     const double p_i = P[i] / (rho[i] * rho[i]);
     const double p_j = P[j] / (rho[j] * rho[j]);
     const Vec3 force_per_mass2 = (p_i + p_j + pi_ij) * grad_w;

@@ -89,13 +89,7 @@ void solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel
     const Vec3 v_ij = v[i] - v[j];
     const double vr = v_ij.dot(r_ij);
 
-    double pi_ij = 0.0, mu = 0.0;
-    if (vr < 0.0) {
-      mu = h_ij * vr / (r2 + visc.epsilon * h_ij * h_ij);
-      const double c_bar = 0.5 * (c[i] + c[j]);
-      const double rho_bar = 0.5 * (rho[i] + rho[j]);
-      pi_ij = (-visc.linear * c_bar * mu + visc.quadratic * mu * mu) / rho_bar;
-    }
+    const auto [pi_ij, mu] = monaghan_gingold(visc, vr, r2, h_ij, c[i], c[j], rho[i], rho[j]);
 
     // Pair damage coupling: a damaged pair transmits no deviatoric tension. When the pair's
     // normal stress along r_ij is tensile, the deviatoric parts are scaled by 1 - max(D_i, D_j);

@@ -33,6 +33,21 @@ struct ViscosityParameters {
   ConductivityParameters conductivity;  // the thermal twin of the viscosity (off by default)
 };
 
+/// The pair's viscous term: Pi_ij [m^5/(kg s^2), the Pi of the momentum equation] and mu_ij [m/s]. Both are zero for a receding pair (vr = v_ij.r_ij >= 0). Shared by the gas and the
+/// solid pair loops so the two cannot drift apart.
+struct ViscousTerm {
+  double pi = 0.0;
+  double mu = 0.0;
+};
+inline ViscousTerm monaghan_gingold(const ViscosityParameters& viscosity, double vr, double r2, double h_ij,
+                                    double c_i, double c_j, double rho_i, double rho_j) {
+  if (vr >= 0.0) return {};
+  const double mu = h_ij * vr / (r2 + viscosity.epsilon * h_ij * h_ij);
+  const double c_bar = 0.5 * (c_i + c_j);
+  const double rho_bar = 0.5 * (rho_i + rho_j);
+  return {(-viscosity.linear * c_bar * mu + viscosity.quadratic * mu * mu) / rho_bar, mu};
+}
+
 /// rho_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_i) for owned particles.
 /// Reads position, mass, smoothing length; writes density.
 void sum_density(ParticleStore& store, const PairList& pairs, const Kernel& kernel);
