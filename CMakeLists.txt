@@ -27,6 +27,8 @@ if(DEFLECT_SANITIZE)
 endif()
 
 find_package(MPI REQUIRED COMPONENTS C)
+# Threads inside a rank (hybrid MPI x OpenMP): GCC's libgomp, part of the compiler.
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 # The deprecated MPI C++ bindings would otherwise be pulled in by <mpi.h> in C++ sources.
 add_compile_definitions(OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
 set(HDF5_PREFER_PARALLEL ON)

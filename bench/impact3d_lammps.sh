@@ -7,7 +7,8 @@
 # Usage: bench/impact3d_lammps.sh [path/to/deflect]
 #   LMP=/path/to/lmp_smd     LAMMPS built with MACHDYN (default: the path bench/peers/build-lammps-machdyn.sh
 #                            builds, $PEERS_BUILD/lammps-build/lmp_smd with PEERS_BUILD=/var/tmp/peers-build)
-#   RANKS="1 2"              rank counts to run
+#   RANKS="1 2"              LAMMPS rank counts to run
+#   LAYOUTS="1x1 2x1 1x2"    deflect layouts, ranks x threads per rank (compared with LAMMPS on as many cores)
 #   LAMMPS_STEPS=400         LAMMPS runs a fixed step count; 400 steps of its adaptive dt reach t = 6.00 us
 #   CONFIG=bench/configs/impact3d.json, LAMMPS_DX=0.0005   another resolution (both must agree)
 #
@@ -17,6 +18,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 deflect=${1:-build/deflect}
 ranks_list=${RANKS:-"1 2"}
+layouts=${LAYOUTS:-"1x1 2x1 1x2"}
 lammps_steps=${LAMMPS_STEPS:-400}
 config=${CONFIG:-bench/configs/impact3d.json}
 lammps_dx=${LAMMPS_DX:-0.0005}
@@ -45,11 +47,12 @@ sys.exit(code)' "$usage" "${cmd[@]}"
 
 echo "== $(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores, load average: $(cut -d' ' -f1-3 /proc/loadavg)"
 rows=()
-for ranks in $ranks_list; do
-  out="$work/deflect-$ranks"
-  launch "$ranks" "$out.usage" "$deflect" solve "$config" --out "$out" > "$out.log" 2>&1 ||
+for layout in $layouts; do
+  ranks=${layout%x*} threads=${layout#*x}
+  out="$work/deflect-$layout"
+  launch "$ranks" "$out.usage" "$deflect" solve "$config" --out "$out" --threads "$threads" > "$out.log" 2>&1 ||
     { cat "$out.log" >&2; exit 1; }
-  rows+=("deflect $ranks $out")
+  rows+=("deflect ${ranks}x$threads $out")
 done
 
 have_lammps=0
@@ -60,7 +63,7 @@ if [ -x "$LMP" ]; then
     log="$work/lammps-$ranks.log"
     (cd "$work" && launch "$ranks" "$log.usage" "$LMP" -in in.machdyn_ulsph_impact3d -var steps "$lammps_steps" -var dx "$lammps_dx" -log none) \
       > "$log" 2>&1 || { tail -30 "$log" >&2; exit 1; }
-    rows+=("lammps $ranks $log")
+    rows+=("lammps ${ranks}x1 $log")
   done
 else
   echo "LAMMPS: no MACHDYN build at $LMP; build it with bench/peers/build-lammps-machdyn.sh (Debian's source"
@@ -104,12 +107,15 @@ def lammps(ranks, log):
 
 results = []
 for spec in sys.argv[2:]:
-    code, ranks, path = spec.split(" ", 2)
-    results.append((deflect if code == "deflect" else lammps)(int(ranks), path))
+    code, layout, path = spec.split(" ", 2)
+    ranks, threads = map(int, layout.split("x"))
+    r = (deflect if code == "deflect" else lammps)(ranks, path)
+    r["threads"], r["cores"] = threads, ranks * threads
+    results.append(r)
 for r, spec in zip(results, sys.argv[2:]):
     path = spec.split(" ", 2)[2]
     cpu, wall = map(float, open(path + ".usage").read().split())
-    r["cpu_share"] = cpu / (wall * r["ranks"])
+    r["cpu_share"] = cpu / (wall * r["cores"])
     r["cpu_per_step_ms"] = 1e3 * cpu / r["steps"]
     r["per_step_ms"] = 1e3 * r["loop"] / r["steps"]
     r["updates"] = r["particles"] * r["steps"] / r["loop"]
@@ -118,21 +124,26 @@ d1 = next(r for r in results if r["code"] == "deflect")
 peer = next((p for p in results if p["code"] == "LAMMPS"), None)
 print(f"deflect set-up: projectile {d1['setup']['projectile']} + plate {d1['setup']['plate']} = {d1['particles']} "
       f"particles; LAMMPS: {peer['particles'] if peer else 'not run'} atoms (36974 at dx = 0.5 mm)")
-head = f"{'code':8} {'ranks':>5} {'particles':>9} {'mean nb':>7} {'steps':>5} {'t_end [us]':>10} " \
+head = f"{'code':8} {'ranks':>5} {'threads':>7} {'particles':>9} {'mean nb':>7} {'steps':>5} {'t_end [us]':>10} " \
        f"{'ms/step':>8} {'updates/s':>10} {'per core':>9} {'CPU share':>9} {'CPU ms/step':>11} " \
        f"{'v_proj [m/s]':>12} {'v_plate [m/s]':>13}  evaluations/step"
 print(head)
 for r in results:
-    print(f"{r['code']:8} {r['ranks']:>5} {r['particles']:>9} {r['neighbours']:>7.2f} {r['steps']:>5} "
-          f"{r['t'] * 1e6:>10.4f} {r['per_step_ms']:>8.2f} {r['updates']:>10.3g} {r['updates'] / r['ranks']:>9.3g} "
+    print(f"{r['code']:8} {r['ranks']:>5} {r['threads']:>7} {r['particles']:>9} {r['neighbours']:>7.2f} {r['steps']:>5} "
+          f"{r['t'] * 1e6:>10.4f} {r['per_step_ms']:>8.2f} {r['updates']:>10.3g} {r['updates'] / r['cores']:>9.3g} "
           f"{r['cpu_share']:>9.2f} {r['cpu_per_step_ms']:>11.2f} "
           f"{r['v_proj']:>12.1f} {r['v_plate']:>13.1f}  {r['evaluations']}")
+serial = next((r for r in results if r["code"] == "deflect" and r["cores"] == 1), None)
 for r in (r for r in results if r["code"] == "deflect"):
-    peer = next((p for p in results if p["code"] == "LAMMPS" and p["ranks"] == r["ranks"]), None)
+    if serial is not None and r["cores"] > 1:
+        print(f"deflect {r['ranks']} rank(s) x {r['threads']} thread(s): parallel efficiency "
+              f"{serial['per_step_ms'] / (r['per_step_ms'] * r['cores']):.2f}")
+    peer = next((p for p in results if p["code"] == "LAMMPS" and p["cores"] == r["cores"]), None)
     if peer is None:
         continue
-    print(f"{r['ranks']} rank(s): wall time per step deflect / LAMMPS = {r['per_step_ms'] / peer['per_step_ms']:.2f} "
-          f"(> 1: deflect slower); time to t_end {r['loop']:.1f} s vs {peer['loop']:.1f} s; "
+    print(f"{r['cores']} core(s), deflect {r['ranks']} rank(s) x {r['threads']} thread(s) vs LAMMPS {peer['ranks']} rank(s): "
+          f"LAMMPS / deflect wall time per step = {peer['per_step_ms'] / r['per_step_ms']:.2f} "
+          f"(> 1: deflect faster); time to t_end {r['loop']:.1f} s vs {peer['loop']:.1f} s; "
           f"neighbours {r['neighbours']:.2f} vs {peer['neighbours']:.2f}; process CPU per step deflect / LAMMPS = "
           f"{r['cpu_per_step_ms'] / peer['cpu_per_step_ms']:.2f}")
 print("ms/step: stepping loop wall time per step; CPU share: the job's CPU seconds / (wall x ranks), below 1 when the"

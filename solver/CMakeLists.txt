@@ -6,6 +6,6 @@ target_include_directories(deflect_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(deflect_solver SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(deflect_solver
-  PUBLIC MPI::MPI_C Eigen3::Eigen nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES}
-  PRIVATE nanoflann_headers tinyobjloader::tinyobjloader deflect_version deflect_warnings)
+  PUBLIC MPI::MPI_C OpenMP::OpenMP_CXX Eigen3::Eigen nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES}
+  PRIVATE tinyobjloader::tinyobjloader deflect_version deflect_warnings)
 target_compile_definitions(deflect_solver PUBLIC ${HDF5_DEFINITIONS} ${HDF5_C_DEFINITIONS})

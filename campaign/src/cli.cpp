@@ -2,6 +2,7 @@
 
 #include "deflect/solver/config.hpp"
 #include "deflect/solver/output.hpp"
+#include "deflect/solver/parallel.hpp"
 #include "deflect/solver/run.hpp"
 #include "deflect/solver/simulation.hpp"
 #include "deflect/solver/verify.hpp"
@@ -67,6 +68,14 @@ int run_cli(int argc, char** argv) {
   solve_command->add_option("--out", solve_request.out_dir, "Run folder (default: the spec's folder)");
   solve_command->add_flag("--restart", solve_request.restart, "Continue from the newest checkpoint in the run folder");
 
+  // Threads inside each rank (OpenMP): results are bit-identical at a fixed ranks x threads
+  // layout and agree to round-off across layouts (docs/solver.md, "Threads").
+  int threads = solver::max_threads();
+  for (auto* command : {solve_command, verify}) {
+    command->add_option("--threads", threads, "Threads per MPI rank (default: OMP_NUM_THREADS, else 1)")
+        ->check(CLI::Range(1, 1024));
+  }
+
   // `campaign new|run`, `extrapolate` (campaign/src/campaign_cli.cpp): CLI11 callbacks that report
   // their errors as CLI::RuntimeError(exit code).
   void add_campaign_commands(CLI::App & app);
@@ -91,6 +100,7 @@ int run_cli(int argc, char** argv) {
     return rank_of_world() == 0 ? app.exit(e) : (e.get_exit_code() == 0 ? 0 : 2);
   }
 
+  solver::set_threads(threads);
   const int rank = rank_of_world();
   try {
     if (*solve_command) {

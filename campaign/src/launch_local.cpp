@@ -91,7 +91,8 @@ class LocalLauncher final : public Launcher {
   bool can_submit(int ranks) const override {
     int used = 0;
     for (const auto& [id, cores] : tracked_) used += cores;
-    return used == 0 || used + ranks <= config_.cores;  // an oversized job still runs, alone
+    // A job takes ranks x threads cores (hybrid MPI x OpenMP).
+    return used == 0 || used + ranks * config_.threads_per_rank <= config_.cores;  // an oversized job still runs, alone
   }
 
   JobRecord submit(const JobRequest& request) override {
@@ -106,6 +107,9 @@ class LocalLauncher final : public Launcher {
     // The campaign process is an MPI singleton: a child that inherited its PMIx/ORTE variables would
     // try to join it (and hang in MPI_Finalize) instead of starting its own MPI job.
     auto environment = detail::environment_without_mpi_runtime();
+    // The job's threads per rank: its own setting, not whatever the campaign process inherited.
+    std::erase_if(environment, [](const std::string& entry) { return entry.rfind("OMP_NUM_THREADS=", 0) == 0; });
+    environment.push_back("OMP_NUM_THREADS=" + std::to_string(config_.threads_per_rank));
     std::vector<char*> c_envp;
     for (auto& entry : environment) c_envp.push_back(entry.data());
     c_envp.push_back(nullptr);
@@ -151,7 +155,7 @@ class LocalLauncher final : public Launcher {
     record.run_dir = request.run_dir;
     record.log_path = log_path;
     children_[pid] = std::nullopt;
-    tracked_[record.job_id] = request.ranks;
+    tracked_[record.job_id] = request.ranks * config_.threads_per_rank;
     return record;
   }
 
@@ -160,7 +164,7 @@ class LocalLauncher final : public Launcher {
     if (status.state == JobState::ended) {
       tracked_.erase(record.job_id);
     } else {
-      tracked_[record.job_id] = record.ranks;
+      tracked_[record.job_id] = record.ranks * config_.threads_per_rank;
     }
     return status;
   }

@@ -185,6 +185,8 @@ std::string slurm_batch_script(const SlurmSettings& s, const std::vector<std::st
   for (const auto& option : s.sbatch_options) out << "#SBATCH " << option << "\n";
   out << "set -u\n";
   for (const auto& line : s.setup) out << line << "\n";
+  // Each rank runs cpus_per_task OpenMP threads (deflect solve reads OMP_NUM_THREADS).
+  out << "export OMP_NUM_THREADS=" << s.cpus_per_task << "\n";
   std::vector<std::string> srun = {"srun", "--ntasks=" + std::to_string(request.ranks),
                                    "--cpus-per-task=" + std::to_string(s.cpus_per_task)};
   srun.insert(srun.end(), s.srun_options.begin(), s.srun_options.end());
@@ -441,7 +443,10 @@ void SlurmLauncher::kill(const JobRecord& record) {
 }
 
 std::unique_ptr<Launcher> make_slurm_launcher(const LauncherConfig& config) {
-  return std::make_unique<SlurmLauncher>(slurm_settings_from_json(config.slurm), config.solver, config.ranks_per_run);
+  auto settings = slurm_settings_from_json(config.slurm);
+  // launcher.threads_per_rank is the default of slurm.cpus_per_task (an explicit value wins).
+  if (!config.slurm.contains("cpus_per_task")) settings.cpus_per_task = config.threads_per_rank;
+  return std::make_unique<SlurmLauncher>(std::move(settings), config.solver, config.ranks_per_run);
 }
 
 }  // namespace deflect::campaign

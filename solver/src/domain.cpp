@@ -187,7 +187,16 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
 void Domain::refresh_ghosts(ParticleStore& store) {
   if (store.n_ghost() != ghost_sources_total_)
     throw std::logic_error("refresh_ghosts: the store's ghosts are not those of the last build_ghosts");
-  exchange(store, ghost_field_copiers());
+  // Mass, ids and material stay as the build sent them (role::constant).
+  static const std::vector<FieldCopier> changing = [] {
+    std::vector<FieldCopier> copiers;
+    ParticleStore::for_each_field([&](auto tag) {
+      using F = decltype(tag);
+      if ((F::roles & role::ghost) && !(F::roles & role::constant)) copiers.push_back(make_copier<F>());
+    });
+    return copiers;
+  }();
+  exchange(store, changing);
 }
 
 void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copiers) {

@@ -1,85 +1,228 @@
+// Pair search with cell-linked lists on a hierarchy of cell sizes.
+//
+// Why not a k-d tree (nanoflann, the previous search): it was rebuilt and queried every list build
+// and cost a third of a step; a fixed-radius search on a grid needs no tree, no per-query result
+// set and no sort, and its cost per particle is a fixed stencil (LAMMPS bins, SWIFT cells).
+//
+// Levels. Each particle's search radius R_i = extent h_i puts it on level L_i, the smallest L
+// with cell size c_L = R_min 2^L >= R_i. A graded target (h growing 4x outward) thus has 2-3
+// levels, each binned on a grid of its own size, and no particle scans cells sized for another.
+// A pair (i, j) is recorded once:
+//   - same level: from the cell-ordered half stencil (the cell itself with the later particles, and
+//     13 of the 26 neighbour directions), cut-off max(R_i, R_j) <= c_L;
+//   - across levels: from the member on the higher level (the larger R, hence the larger h), which
+//     scans the lower level's grid over its own R_i; cut-off R_i = max(R_i, R_j).
+// Pairs of two ghosts are dropped (no owned particle needs them).
+//
+// Determinism: cells are visited in grid order and particles within a cell in index order
+// (a stable counting sort), so the list is a function of the positions alone; threads split the
+// cells into contiguous blocks and their lists are concatenated in block order: the same list for
+// any thread count.
 #include "deflect/solver/neighbours.hpp"
 
-#include <nanoflann.hpp>
+#include "deflect/solver/parallel.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 
 namespace deflect::solver {
 
 namespace {
 
-struct PointCloud {
-  std::span<const Vec3> points;
-  std::size_t kdtree_get_point_count() const { return points.size(); }
-  double kdtree_get_pt(std::size_t index, std::size_t dim) const { return points[index][static_cast<int>(dim)]; }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const { return false; }
-};
+/// The 13 half-stencil directions among the 26 neighbours of a cell: those whose first non-zero
+/// component (z, then y, then x) is positive.
+constexpr std::array<std::array<int, 3>, 13> kHalfStencil = {{{1, 0, 0},
+                                                              {-1, 1, 0}, {0, 1, 0}, {1, 1, 0},
+                                                              {-1, -1, 1}, {0, -1, 1}, {1, -1, 1},
+                                                              {-1, 0, 1}, {0, 0, 1}, {1, 0, 1},
+                                                              {-1, 1, 1}, {0, 1, 1}, {1, 1, 1}}};
 
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PointCloud>, PointCloud, 3,
-                                                   std::uint32_t>;
-
-/// Whether the pair is recorded from particle i's query (the larger-h member; ties by index).
-inline bool owns_pair(std::size_t i, std::size_t j, std::span<const double> h) {
-  return h[i] > h[j] || (h[i] == h[j] && i < j);
+/// floor(coordinate) as a cell index, clamped in floating point first (no overflow on a far point).
+inline int clamp_cell(double coordinate, int lo, int hi) {
+  return static_cast<int>(std::clamp(std::floor(coordinate), static_cast<double>(lo), static_cast<double>(hi)));
 }
-
-/// A nanoflann result set that keeps only the partners particle `query` records, so no
-/// (index, distance) list is built and sorted for the half that would be thrown away.
-class OwnedPartners {
- public:
-  OwnedPartners(std::size_t query, double radius2, std::span<const double> h, std::size_t n_owned,
-                std::vector<std::uint32_t>& out)
-      : query_(query), radius2_(radius2), h_(h), query_is_ghost_(query >= n_owned), n_owned_(n_owned), out_(out) {}
-  void init() {}
-  void clear() { out_.clear(); }
-  std::size_t size() const { return out_.size(); }
-  bool full() const { return true; }
-  double worstDist() const { return radius2_; }
-  bool addPoint(double r2, std::uint32_t j) {
-    if (r2 < radius2_ && j != query_ && owns_pair(query_, j, h_) && !(query_is_ghost_ && j >= n_owned_)) {
-      out_.push_back(j);
-    }
-    return true;
-  }
-
- private:
-  std::size_t query_;
-  double radius2_;
-  std::span<const double> h_;
-  bool query_is_ghost_;
-  std::size_t n_owned_;
-  std::vector<std::uint32_t>& out_;
-};
 
 }  // namespace
 
-void find_pairs(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
-                double kernel_extent, PairList& pairs) {
-  pairs.first.clear();
-  pairs.second.clear();
-  if (positions.empty()) return;
-  PointCloud cloud{positions};
-  KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(24));
-  tree.buildIndex();
+void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, double kernel_extent) {
+  const std::size_t n = x.size();
+  double r_min = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i) r_min = std::min(r_min, kernel_extent * h[i]);
+  level_of_.resize(n);
+  int levels = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    // The smallest L with R_min 2^L >= R_i (the loops correct log2's rounding at exact powers).
+    const double reach = kernel_extent * h[i];
+    int level = std::clamp(static_cast<int>(std::ceil(std::log2(reach / r_min))), 0, 60);
+    while (level > 0 && r_min * std::ldexp(1.0, level - 1) >= reach) --level;
+    while (level < 60 && r_min * std::ldexp(1.0, level) < reach) ++level;
+    level_of_[i] = static_cast<std::uint8_t>(level);
+    levels = std::max(levels, level + 1);
+  }
+  levels_.assign(static_cast<std::size_t>(levels), Level{});
+  for (std::size_t i = 0; i < n; ++i) {
+    Level& grid = levels_[level_of_[i]];
+    grid.lower = grid.count == 0 ? x[i] : grid.lower.cwiseMin(x[i]);
+    grid.upper = grid.count == 0 ? x[i] : grid.upper.cwiseMax(x[i]);
+    grid.reach_max = std::max(grid.reach_max, kernel_extent * h[i]);
+    ++grid.count;
+  }
+  for (std::size_t l = 0; l < levels_.size(); ++l) {
+    Level& grid = levels_[l];
+    grid.cell = std::max(r_min * std::ldexp(1.0, static_cast<int>(l)), grid.reach_max);
+    if (grid.count == 0) continue;
+    // A sparse level spread wide (a few coarse particles around a fine core) would need a huge grid;
+    // coarser cells than the reach are still correct (the stencil is then a superset), so the cell
+    // grows until the grid has at most ~8 cells per particle.
+    for (;;) {
+      std::size_t cells = 1;
+      for (int a = 0; a < 3; ++a) {
+        grid.dims[a] = 1 + static_cast<int>(std::floor((grid.upper[a] - grid.lower[a]) / grid.cell));
+        cells *= static_cast<std::size_t>(grid.dims[a]);
+      }
+      if (cells <= 8 * grid.count + 64) break;
+      grid.cell *= 1.5;
+    }
+    grid.inv_cell = 1.0 / grid.cell;
+    grid.cell_start.assign(static_cast<std::size_t>(grid.dims[0]) * grid.dims[1] * grid.dims[2] + 1, 0);
+  }
+  // Stable counting sort of every particle into its level's cells.
+  cell_of_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    Level& grid = levels_[level_of_[i]];
+    const auto c = grid.coordinates(x[i]);
+    cell_of_[i] = grid.index(c[0], c[1], c[2]);
+    ++grid.cell_start[cell_of_[i] + 1];
+  }
+  for (auto& grid : levels_) {
+    for (std::size_t c = 1; c < grid.cell_start.size(); ++c) grid.cell_start[c] += grid.cell_start[c - 1];
+    grid.members.resize(grid.count);
+    grid.fill = grid.cell_start;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    Level& grid = levels_[level_of_[i]];
+    grid.members[grid.fill[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+  }
+}
 
-  std::vector<std::uint32_t> partners;
-  nanoflann::SearchParams params(32, 0.0f, /*sorted=*/false);
-  pairs.first.reserve(positions.size() * 40);
-  pairs.second.reserve(positions.size() * 40);
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    const double radius = kernel_extent * smoothing_lengths[i];
-    OwnedPartners result(i, radius * radius, smoothing_lengths, n_owned, partners);
-    partners.clear();
-    tree.findNeighbors(result, positions[i].data(), params);
-    // A fixed order of partners makes every per-particle sum reproducible run to run.
-    std::sort(partners.begin(), partners.end());
-    for (const auto j : partners) {
-      pairs.first.push_back(static_cast<std::uint32_t>(i));
-      pairs.second.push_back(j);
+std::array<int, 3> CellPairSearch::Level::coordinates(const Vec3& p) const {
+  std::array<int, 3> c{};
+  for (int a = 0; a < 3; ++a) {
+    c[a] = clamp_cell((p[a] - lower[a]) * inv_cell, 0, dims[a] - 1);
+  }
+  return c;
+}
+
+void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
+                          double kernel_extent, PairList& pairs) {
+  bin(x, h, kernel_extent);
+  // Work items: the cells of every level, in level order; each item records the pairs its
+  // particles own. Threads take contiguous blocks of items.
+  std::size_t items = 0;
+  for (const auto& grid : levels_) items += grid.cell_start.empty() ? 0 : grid.cell_start.size() - 1;
+  const int threads = std::max(1, std::min<int>(max_threads(), static_cast<int>(items / 64 + 1)));
+  per_thread_.resize(static_cast<std::size_t>(threads));
+
+  parallel_region(threads, [&](int t) {
+    PairList& out = per_thread_[static_cast<std::size_t>(t)];
+    out.first.clear();
+    out.second.clear();
+    const std::size_t begin = items * static_cast<std::size_t>(t) / threads;
+    const std::size_t end = items * static_cast<std::size_t>(t + 1) / threads;
+    std::size_t offset = 0;
+    for (std::size_t l = 0; l < levels_.size(); ++l) {
+      const Level& grid = levels_[l];
+      const std::size_t cells = grid.cell_start.empty() ? 0 : grid.cell_start.size() - 1;
+      const std::size_t lo = std::max(begin, offset), hi = std::min(end, offset + cells);
+      for (std::size_t item = lo; item < hi; ++item) {
+        scan_cell(static_cast<int>(l), item - offset, x, h, n_owned, kernel_extent, out);
+      }
+      offset += cells;
+    }
+  });
+  std::size_t total = 0;
+  for (const auto& part : per_thread_) total += part.size();
+  pairs.first.resize(total);
+  pairs.second.resize(total);
+  std::size_t at = 0;
+  for (const auto& part : per_thread_) {
+    std::copy(part.first.begin(), part.first.end(), pairs.first.begin() + static_cast<std::ptrdiff_t>(at));
+    std::copy(part.second.begin(), part.second.end(), pairs.second.begin() + static_cast<std::ptrdiff_t>(at));
+    at += part.size();
+  }
+}
+
+void CellPairSearch::scan_cell(int level, std::size_t cell, std::span<const Vec3> x, std::span<const double> h,
+                               std::size_t n_owned, double kernel_extent, PairList& out) const {
+  const Level& grid = levels_[static_cast<std::size_t>(level)];
+  const std::uint32_t begin = grid.cell_start[cell], end = grid.cell_start[cell + 1];
+  if (begin == end) return;
+  const int cx = static_cast<int>(cell % static_cast<std::size_t>(grid.dims[0]));
+  const int cy = static_cast<int>((cell / static_cast<std::size_t>(grid.dims[0])) % static_cast<std::size_t>(grid.dims[1]));
+  const int cz = static_cast<int>(cell / (static_cast<std::size_t>(grid.dims[0]) * grid.dims[1]));
+  auto record = [&](std::uint32_t i, std::uint32_t j) {
+    out.first.push_back(i);
+    out.second.push_back(j);
+  };
+  for (std::uint32_t a = begin; a < end; ++a) {
+    const std::uint32_t i = grid.members[a];
+    const bool i_ghost = i >= n_owned;
+    const double reach_i = kernel_extent * h[i];
+    // Same cell, later particles.
+    for (std::uint32_t b = a + 1; b < end; ++b) {
+      const std::uint32_t j = grid.members[b];
+      if (i_ghost && j >= n_owned) continue;
+      const double reach = std::max(reach_i, kernel_extent * h[j]);
+      if ((x[i] - x[j]).squaredNorm() < reach * reach) record(i, j);
+    }
+    // Forward neighbour cells of the same level.
+    auto scan_neighbour = [&](int dx, int dy, int dz) {
+      const int nx = cx + dx, ny = cy + dy, nz = cz + dz;
+      if (nx < 0 || ny < 0 || nz < 0 || nx >= grid.dims[0] || ny >= grid.dims[1] || nz >= grid.dims[2]) return;
+      const std::size_t other = grid.index(nx, ny, nz);
+      for (std::uint32_t b = grid.cell_start[other]; b < grid.cell_start[other + 1]; ++b) {
+        const std::uint32_t j = grid.members[b];
+        if (i_ghost && j >= n_owned) continue;
+        const double reach = std::max(reach_i, kernel_extent * h[j]);
+        if ((x[i] - x[j]).squaredNorm() < reach * reach) record(i, j);
+      }
+    };
+    for (const auto& d : kHalfStencil) scan_neighbour(d[0], d[1], d[2]);
+    // Lower levels: i has the larger reach, so it owns these pairs; scan the box [x_i - R_i, x_i + R_i].
+    const double reach2 = reach_i * reach_i;
+    for (int l = 0; l < level; ++l) {
+      const Level& fine = levels_[static_cast<std::size_t>(l)];
+      if (fine.count == 0) continue;
+      std::array<int, 3> lo{}, hi{};
+      bool outside = false;
+      for (int ax = 0; ax < 3; ++ax) {
+        lo[ax] = clamp_cell((x[i][ax] - reach_i - fine.lower[ax]) * fine.inv_cell, -1, fine.dims[ax]);
+        hi[ax] = clamp_cell((x[i][ax] + reach_i - fine.lower[ax]) * fine.inv_cell, -1, fine.dims[ax]);
+        if (hi[ax] < 0 || lo[ax] >= fine.dims[ax]) outside = true;
+        lo[ax] = std::max(lo[ax], 0);
+        hi[ax] = std::min(hi[ax], fine.dims[ax] - 1);
+      }
+      if (outside) continue;
+      for (int z = lo[2]; z <= hi[2]; ++z)
+        for (int y = lo[1]; y <= hi[1]; ++y)
+          for (int xx = lo[0]; xx <= hi[0]; ++xx) {
+            const std::size_t other = fine.index(xx, y, z);
+            for (std::uint32_t b = fine.cell_start[other]; b < fine.cell_start[other + 1]; ++b) {
+              const std::uint32_t j = fine.members[b];
+              if (i_ghost && j >= n_owned) continue;
+              if ((x[i] - x[j]).squaredNorm() < reach2) record(i, j);
+            }
+          }
     }
   }
+}
+
+void find_pairs(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
+                double kernel_extent, PairList& pairs) {
+  CellPairSearch search;
+  search.find(positions, smoothing_lengths, n_owned, kernel_extent, pairs);
 }
 
 void find_pairs_brute_force(std::span<const Vec3> positions, std::span<const double> smoothing_lengths,
@@ -87,10 +230,9 @@ void find_pairs_brute_force(std::span<const Vec3> positions, std::span<const dou
   pairs.first.clear();
   pairs.second.clear();
   for (std::size_t i = 0; i < positions.size(); ++i) {
-    for (std::size_t j = 0; j < positions.size(); ++j) {
-      if (i == j || !owns_pair(i, j, smoothing_lengths)) continue;
+    for (std::size_t j = i + 1; j < positions.size(); ++j) {
       if (i >= n_owned && j >= n_owned) continue;
-      const double radius = kernel_extent * smoothing_lengths[i];
+      const double radius = kernel_extent * std::max(smoothing_lengths[i], smoothing_lengths[j]);
       if ((positions[i] - positions[j]).squaredNorm() < radius * radius) {
         pairs.first.push_back(static_cast<std::uint32_t>(i));
         pairs.second.push_back(static_cast<std::uint32_t>(j));
@@ -102,16 +244,46 @@ void find_pairs_brute_force(std::span<const Vec3> positions, std::span<const dou
 std::size_t select_interacting_pairs(std::span<const Vec3> positions, std::span<const double> smoothing_lengths,
                                      std::size_t n_owned, double kernel_extent, const PairList& listed,
                                      PairList& interacting) {
-  interacting.first.clear();
-  interacting.second.clear();
-  std::size_t owned_links = 0;
-  for (std::size_t k = 0; k < listed.size(); ++k) {
-    const std::uint32_t i = listed.first[k], j = listed.second[k];
-    const double reach = kernel_extent * std::max(smoothing_lengths[i], smoothing_lengths[j]);
-    if ((positions[i] - positions[j]).squaredNorm() >= reach * reach) continue;
-    interacting.first.push_back(i);
-    interacting.second.push_back(j);
-    owned_links += (i < n_owned) + (j < n_owned);
+  // Threads filter contiguous blocks and the blocks are concatenated in order: the same list as
+  // one thread's.
+  const std::size_t total = listed.size();
+  const int threads = std::max(1, std::min<int>(max_threads(), static_cast<int>(total / 4096 + 1)));
+  // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
+  static thread_local std::vector<PairList> parts_storage;
+  auto& parts = parts_storage;
+  static thread_local std::vector<std::size_t> links_storage;
+  auto& links = links_storage;
+  parts.resize(static_cast<std::size_t>(threads));
+  links.assign(static_cast<std::size_t>(threads), 0);
+  parallel_region(threads, [&](int t) {
+    PairList& out = parts[static_cast<std::size_t>(t)];
+    out.first.clear();
+    out.second.clear();
+    const std::size_t begin = total * static_cast<std::size_t>(t) / threads;
+    const std::size_t end = total * static_cast<std::size_t>(t + 1) / threads;
+    std::size_t owned_links = 0;
+    for (std::size_t k = begin; k < end; ++k) {
+      const std::uint32_t i = listed.first[k], j = listed.second[k];
+      const double reach = kernel_extent * std::max(smoothing_lengths[i], smoothing_lengths[j]);
+      if ((positions[i] - positions[j]).squaredNorm() >= reach * reach) continue;
+      out.first.push_back(i);
+      out.second.push_back(j);
+      owned_links += (i < n_owned) + (j < n_owned);
+    }
+    links[static_cast<std::size_t>(t)] = owned_links;
+  });
+  std::size_t size = 0, owned_links = 0;
+  for (int t = 0; t < threads; ++t) {
+    size += parts[static_cast<std::size_t>(t)].size();
+    owned_links += links[static_cast<std::size_t>(t)];
+  }
+  interacting.first.resize(size);
+  interacting.second.resize(size);
+  std::size_t at = 0;
+  for (const auto& part : parts) {
+    std::copy(part.first.begin(), part.first.end(), interacting.first.begin() + static_cast<std::ptrdiff_t>(at));
+    std::copy(part.second.begin(), part.second.end(), interacting.second.begin() + static_cast<std::ptrdiff_t>(at));
+    at += part.size();
   }
   return owned_links;
 }

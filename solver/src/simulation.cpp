@@ -1,5 +1,6 @@
 #include "deflect/solver/simulation.hpp"
 
+#include "deflect/solver/parallel.hpp"
 #include "solid/solid.hpp"
 
 #include <algorithm>
@@ -7,68 +8,6 @@
 #include <sstream>
 
 namespace deflect::solver {
-
-NumericsConfig numerics_from_json(ConfigSection s) {
-  NumericsConfig n;
-  n.kernel = kernel_type_from_name(
-      s.choice("kernel", kernel_name(n.kernel), {"cubic_spline", "quintic_spline", "wendland_c4"}));
-  n.nodes_per_h = s.number("nodes_per_h", n.nodes_per_h, 0.8, 3.0);
-  n.density = s.choice("density", "continuity", {"continuity", "summation"}) == "summation" ? DensityMode::summation
-                                                                                            : DensityMode::continuity;
-  n.cfl = s.number("cfl", n.cfl, 0.0, 1.0, false);
-  n.max_dt_growth = s.number("max_dt_growth", n.max_dt_growth, 1.0, 10.0);
-  n.max_h_ratio = s.number("max_h_ratio", n.max_h_ratio, 1.0, 10.0, false);
-  n.h_min = s.number("h_min_m", n.h_min, 0.0, 1e300);
-  n.h_max = s.number("h_max_m", n.h_max, 0.0, 1e300, false);
-  n.rebalance_interval = static_cast<int>(s.integer("rebalance_interval", n.rebalance_interval, 1, 1000000));
-  n.neighbour_skin = s.number("neighbour_skin", n.neighbour_skin, 0.0, 1.0);
-  auto stress = s.section("artificial_stress");
-  n.artificial_stress.epsilon = stress.number("epsilon", n.artificial_stress.epsilon, 0.0, 1.0);
-  n.artificial_stress.exponent = stress.number("exponent", n.artificial_stress.exponent, 1.0, 10.0);
-  stress.finish();
-  n.stress_rotation =
-      s.choice("stress_rotation", "jaumann", {"jaumann", "none"}) == "none" ? StressRotation::none : StressRotation::jaumann;
-  n.correct_velocity_gradient = s.boolean("correct_velocity_gradient", n.correct_velocity_gradient);
-  n.min_density_fraction = s.number("min_density_fraction", n.min_density_fraction, 0.0, 1.0);
-  auto visc = s.section("viscosity");
-  n.viscosity.linear = visc.number("linear", n.viscosity.linear, 0.0, 10.0);
-  n.viscosity.quadratic = visc.number("quadratic", n.viscosity.quadratic, 0.0, 20.0);
-  n.viscosity.epsilon = visc.number("epsilon", n.viscosity.epsilon, 0.0, 1.0, false);
-  n.viscosity.reconstruction = visc.boolean("reconstruction", n.viscosity.reconstruction);
-  visc.finish();
-  auto conduct = s.section("conductivity");
-  n.viscosity.conductivity.alpha = conduct.number("alpha_u", n.viscosity.conductivity.alpha, 0.0, 10.0);
-  n.viscosity.conductivity.signal = conduct.choice("signal", "pressure", {"pressure", "velocity"}) == "velocity"
-                                        ? ConductivitySignal::velocity
-                                        : ConductivitySignal::pressure;
-  conduct.finish();
-  s.finish();
-  if (n.h_min >= n.h_max) s.fail("h_min_m", "h_min_m < h_max_m");
-  return n;
-}
-
-nlohmann::json to_json(const NumericsConfig& n) {
-  return {{"kernel", kernel_name(n.kernel)},
-          {"nodes_per_h", n.nodes_per_h},
-          {"density", n.density == DensityMode::summation ? "summation" : "continuity"},
-          {"cfl", n.cfl},
-          {"max_dt_growth", n.max_dt_growth},
-          {"max_h_ratio", n.max_h_ratio},
-          {"h_min_m", n.h_min},
-          {"h_max_m", n.h_max},
-          {"rebalance_interval", n.rebalance_interval},
-          {"neighbour_skin", n.neighbour_skin},
-          {"artificial_stress", {{"epsilon", n.artificial_stress.epsilon}, {"exponent", n.artificial_stress.exponent}}},
-          {"stress_rotation", n.stress_rotation == StressRotation::none ? "none" : "jaumann"},
-          {"correct_velocity_gradient", n.correct_velocity_gradient},
-          {"min_density_fraction", n.min_density_fraction},
-          {"viscosity",
-           {{"linear", n.viscosity.linear}, {"quadratic", n.viscosity.quadratic}, {"epsilon", n.viscosity.epsilon},
-            {"reconstruction", n.viscosity.reconstruction}}},
-          {"conductivity",
-           {{"alpha_u", n.viscosity.conductivity.alpha},
-            {"signal", n.viscosity.conductivity.signal == ConductivitySignal::velocity ? "velocity" : "pressure"}}}};
-}
 
 Simulation::Simulation(MPI_Comm comm, BoundaryBox box, NumericsConfig numerics, std::vector<Material> materials,
                        ParticleStore initial)
@@ -89,7 +28,7 @@ Simulation::Simulation(MPI_Comm comm, BoundaryBox box, NumericsConfig numerics, 
 void Simulation::apply_density_floor(std::vector<double>& density) const {
   if (!has_solids_) return;
   const auto& material = store_.get<field::MaterialId>();
-  for (std::size_t i = 0; i < store_.n_owned(); ++i) density[i] = std::max(density[i], density_floor_[material[i]]);
+  parallel_for(store_.n_owned(), [&](std::size_t i) { density[i] = std::max(density[i], density_floor_[material[i]]); });
 }
 
 void Simulation::group_by_material() {
@@ -111,7 +50,10 @@ void Simulation::evaluate_eos() {
   group_by_material();
   const EosInput in{store_.get<field::Density>().data(), store_.get<field::SpecificEnergy>().data()};
   const EosOutput out{store_.get<field::Pressure>().data(), store_.get<field::SoundSpeed>().data()};
-  for (std::size_t k = 0; k < materials_.size(); ++k) materials_[k].eos->evaluate(in, out, material_members_[k]);
+  for (std::size_t k = 0; k < materials_.size(); ++k) {
+    const EquationOfState& eos = *materials_[k].eos;
+    parallel_blocks(material_members_[k], [&](std::span<const std::uint32_t> block) { eos.evaluate(in, out, block); });
+  }
 }
 
 void Simulation::update_material_state(Stage stage) {
@@ -120,82 +62,14 @@ void Simulation::update_material_state(Stage stage) {
     return;
   }
   group_by_material();
-  const std::size_t n = store_.n_owned();
-  const auto& rho = store_.get<field::Density>();
-  auto& P = store_.get<field::Pressure>();
-  auto& c = store_.get<field::SoundSpeed>();
-  auto& alpha = store_.get<field::Distension>();
-  auto& D = store_.get<field::Damage>();
-  auto& S = store_.get<field::DeviatoricStress>();
-  auto& S_half = store_.get<field::DeviatoricStressHalf>();
-  auto& G = store_.get<field::ShearModulus>();
-  auto& Y = store_.get<field::YieldStress>();
-  auto& c_l = store_.get<field::LongitudinalSoundSpeed>();
-  auto& plastic = store_.get<field::PlasticStrain>();
-  auto& eps_v = store_.get<field::VolumetricStrain>();
-  auto& eps_min = store_.get<field::MinVolumetricStrain>();
-  const auto& crack = store_.get<field::CrackFraction>();
-  matrix_density_.resize(n);
-  const bool committed = stage == Stage::committed;
-
-  for (std::size_t k = 0; k < materials_.size(); ++k) {
-    const Material& material = materials_[k];
-    const auto& members = material_members_[k];
-    // 1. Distension from the compaction history; the EOS sees the matrix density alpha rho.
-    if (material.porosity) {
-      const auto& p = material.porosity->parameters();
-      for (const auto i : members) {
-        if (committed) eps_min[i] = std::min(eps_min[i], eps_v[i]);
-        alpha[i] = strain_alpha_distension(p, std::min(eps_min[i], eps_v[i]));
-        matrix_density_[i] = alpha[i] * rho[i];
-      }
-    } else {
-      for (const auto i : members) alpha[i] = 1.0;
-    }
-    // 2. EOS.
-    const EosInput in{material.porosity ? matrix_density_.data() : rho.data(),
-                      store_.get<field::SpecificEnergy>().data()};
-    material.eos->evaluate(in, {P.data(), c.data()}, members);
-    // 3. Damage-modified pressure (tensile cut-offs) of the matrix.
-    if (material.damage) {
-      for (const auto i : members) D[i] = std::min(1.0, crack[i] * crack[i] * crack[i]);
-      material.damage->limit_pressure(P.data(), D.data(), members);
-    } else {
-      for (const auto i : members) D[i] = 0.0;
-    }
-    // 4. Porosity: the bulk carries the matrix pressure over its solid fraction, P = P_s / alpha.
-    //    (c stays the matrix value: K and rho both scale with 1/alpha.)
-    if (material.porosity)
-      for (const auto i : members) P[i] /= alpha[i];
-    // 5. Strength: G and Y from (P, D, alpha), radial return of S onto the yield surface.
-    if (material.strength) {
-      const StrengthInput strength_in{P.data(), D.data(), alpha.data()};
-      material.strength->shear_modulus(strength_in, G.data(), members);
-      material.strength->yield_stress(strength_in, Y.data(), members);
-      for (const auto i : members) {
-        const double equivalent = solid::von_mises(S[i]);
-        if (equivalent > Y[i]) {
-          const double f = Y[i] / equivalent;
-          for (auto& component : S[i]) component *= f;
-          if (committed && G[i] > 0.0) plastic[i] += (equivalent - Y[i]) / (3.0 * G[i]);
-        }
-        if (committed) S_half[i] = S[i];
-        c_l[i] = std::sqrt(c[i] * c[i] + 4.0 * G[i] / (3.0 * rho[i]));
-      }
-    } else {
-      for (const auto i : members) {
-        G[i] = 0.0;
-        Y[i] = 0.0;
-        S[i] = SymTensor{};
-        c_l[i] = c[i];
-      }
-    }
-  }
+  matrix_density_.resize(store_.n_owned());
+  for (std::size_t k = 0; k < materials_.size(); ++k)
+    update_material_group(store_, materials_[k], material_members_[k], stage == Stage::committed, matrix_density_);
 }
 
 void Simulation::solid_rates() {
   for (std::size_t k = 0; k < materials_.size(); ++k)
-    solid::material_rates(store_, materials_[k], material_members_[k], numerics_, kernel_.extent());
+    material_group_rates(store_, materials_[k], material_members_[k], numerics_, kernel_.extent());
 }
 
 bool Simulation::pair_rebuild_due() const {
@@ -230,8 +104,8 @@ void Simulation::prepare_pairs(bool rebuild) {
 
 void Simulation::build_pairs() {
   domain_.build_ghosts(store_, pair_reach());
-  find_pairs(store_.get<field::Position>(), store_.get<field::SmoothingLength>(), store_.n_owned(), pair_reach(),
-             listed_pairs_);
+  pair_search_.find(store_.get<field::Position>(), store_.get<field::SmoothingLength>(), store_.n_owned(),
+                    pair_reach(), listed_pairs_);
   pair_reference_.record(store_.get<field::Position>(), store_.get<field::SmoothingLength>(), store_.n_owned());
   pair_rebuild_requested_ = false;
   ++statistics_.pair_rebuilds;
@@ -291,13 +165,18 @@ double Simulation::stable_time_step() const {
   const auto& a = store_.get<field::Acceleration>();
   const auto& divv = store_.get<field::VelocityDivergence>();
   const auto& visc = numerics_.viscosity;
-  double dt = 1e300;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double signal = c[i] + 1.2 * (visc.linear * c[i] + visc.quadratic * h[i] * std::abs(std::min(0.0, divv[i])));
-    if (signal > 0.0) dt = std::min(dt, h[i] / signal);
-    const double accel = a[i].norm();
-    if (accel > 0.0) dt = std::min(dt, std::sqrt(h[i] / accel));
-  }
+  const double dt = parallel_min(
+      n,
+      [&](std::size_t i) {
+        double dt_i = 1e300;
+        const double signal =
+            c[i] + 1.2 * (visc.linear * c[i] + visc.quadratic * h[i] * std::abs(std::min(0.0, divv[i])));
+        if (signal > 0.0) dt_i = std::min(dt_i, h[i] / signal);
+        const double accel = a[i].norm();
+        if (accel > 0.0) dt_i = std::min(dt_i, std::sqrt(h[i] / accel));
+        return dt_i;
+      },
+      1e300);
   return numerics_.cfl * domain_.min(dt);
 }
 
@@ -310,7 +189,7 @@ void Simulation::initialise() {
   if (has_solids_) {
     group_by_material();
     for (std::size_t k = 0; k < materials_.size(); ++k) {
-      if (materials_[k].damage) solid::seed_flaws(store_, *materials_[k].damage, material_members_[k]);
+      if (materials_[k].damage) seed_flaws(store_, *materials_[k].damage, material_members_[k]);
     }
     for (std::size_t i = 0; i < n; ++i) {
       store_.get<field::DeviatoricStressHalf>()[i] = store_.get<field::DeviatoricStress>()[i];
@@ -362,27 +241,27 @@ void Simulation::step() {
     const auto& a = store_.get<field::Acceleration>();
     const auto& du = store_.get<field::EnergyRate>();
     const auto& drho = store_.get<field::DensityRate>();
-    for (std::size_t i = 0; i < store_.n_owned(); ++i) {
+    parallel_for(store_.n_owned(), [&](std::size_t i) {
       v_half[i] = v_half[i] + half_dt * a[i];
       u_half[i] = u_half[i] + half_dt * du[i];
       if (integrate_density) rho_half[i] = rho_half[i] + half_dt * drho[i];
-    }
+    });
   };
   auto predict = [&](double half_dt) {
     const auto& a = store_.get<field::Acceleration>();
     const auto& du = store_.get<field::EnergyRate>();
     const auto& drho = store_.get<field::DensityRate>();
-    for (std::size_t i = 0; i < store_.n_owned(); ++i) {
+    parallel_for(store_.n_owned(), [&](std::size_t i) {
       v[i] = v_half[i] + half_dt * a[i];
       u[i] = u_half[i] + half_dt * du[i];
       if (integrate_density) rho[i] = rho_half[i] + half_dt * drho[i];
-    }
+    });
   };
 
   kick(0.5 * dt);
   if (integrate_density) apply_density_floor(rho_half);
   if (has_solids_) kick_solid_state(0.5 * dt, SolidUpdate::kick);
-  for (std::size_t i = 0; i < store_.n_owned(); ++i) x[i] += dt * v_half[i];
+  parallel_for(store_.n_owned(), [&](std::size_t i) { x[i] += dt * v_half[i]; });
   predict(0.5 * dt);
   if (integrate_density) apply_density_floor(rho);
   if (has_solids_) kick_solid_state(0.5 * dt, SolidUpdate::predict);
@@ -397,11 +276,11 @@ void Simulation::step() {
   if (integrate_density) apply_density_floor(rho_half);
   if (has_solids_) kick_solid_state(0.5 * dt, SolidUpdate::kick);
   // The corrected end-of-step state equals the half-step state after the second kick.
-  for (std::size_t i = 0; i < store_.n_owned(); ++i) {
+  parallel_for(store_.n_owned(), [&](std::size_t i) {
     v[i] = v_half[i];
     u[i] = u_half[i];
     if (integrate_density) rho[i] = rho_half[i];
-  }
+  });
   if (has_solids_) kick_solid_state(0.0, SolidUpdate::predict);
   update_material_state(Stage::committed);
   check_state();
@@ -434,7 +313,7 @@ void Simulation::kick_solid_state(double half_dt, SolidUpdate update) {
   auto& eps_half = store_.get<field::VolumetricStrainHalf>();
   const auto& eps_rate = store_.get<field::VolumetricStrainRate>();
   const bool kick = update == SolidUpdate::kick;
-  for (std::size_t i = 0; i < store_.n_owned(); ++i) {
+  parallel_for(store_.n_owned(), [&](std::size_t i) {
     for (int c = 0; c < 6; ++c) {
       const double S_next = S_half[i][c] + half_dt * S_rate[i][c];
       const double E_next = E_half[i][c] + half_dt * E_rate[i][c];
@@ -445,7 +324,7 @@ void Simulation::kick_solid_state(double half_dt, SolidUpdate update) {
     const double s_next = std::min(1.0, s_half[i] + half_dt * s_rate[i]);
     (kick ? s_half[i] : s[i]) = s_next;
     (kick ? eps_half[i] : eps[i]) = eps_half[i] + half_dt * eps_rate[i];
-  }
+  });
 }
 
 void Simulation::advance_to(double t_end, const std::function<void(const Simulation&)>& observer) {
@@ -466,22 +345,25 @@ void Simulation::check_state() const {
   const auto& rho = store_.get<field::Density>();
   const auto& h = store_.get<field::SmoothingLength>();
   const auto& id = store_.get<field::GlobalId>();
+  auto what_is_wrong = [&](std::size_t i) -> const char* {
+    if (!x[i].allFinite()) return "position";
+    if (!v[i].allFinite()) return "velocity";
+    if (!std::isfinite(u[i])) return "specific internal energy";
+    if (!std::isfinite(rho[i]) || rho[i] <= 0.0) return "density";
+    if (!std::isfinite(h[i]) || h[i] <= 0.0) return "smoothing length";
+    if (has_solids_ && !std::isfinite(von_mises(store_.get<field::DeviatoricStress>()[i])))
+      return "deviatoric stress";
+    return nullptr;
+  };
   std::string problem;
-  for (std::size_t i = 0; i < n && problem.empty(); ++i) {
-    std::string what;
-    if (!x[i].allFinite()) what = "position";
-    else if (!v[i].allFinite()) what = "velocity";
-    else if (!std::isfinite(u[i])) what = "specific internal energy";
-    else if (!std::isfinite(rho[i]) || rho[i] <= 0.0) what = "density";
-    else if (!std::isfinite(h[i]) || h[i] <= 0.0) what = "smoothing length";
-    else if (has_solids_ && !std::isfinite(solid::von_mises(store_.get<field::DeviatoricStress>()[i])))
-      what = "deviatoric stress";
-    if (!what.empty()) {
-      std::ostringstream message;
-      message << "non-finite or non-positive " << what << " at step " << step_ << ", t = " << time_
-              << " s, particle id " << id[i] << " (rank " << domain_.rank() << ")";
-      problem = message.str();
-    }
+  // The first bad particle in index order, as a sequential scan finds it.
+  const std::size_t first_bad = parallel_find_first(n, [&](std::size_t i) { return what_is_wrong(i) != nullptr; });
+  if (first_bad < n) {
+    const std::size_t i = first_bad;
+    std::ostringstream message;
+    message << "non-finite or non-positive " << what_is_wrong(i) << " at step " << step_ << ", t = " << time_
+            << " s, particle id " << id[i] << " (rank " << domain_.rank() << ")";
+    problem = message.str();
   }
   const double bad = domain_.max(problem.empty() ? 0.0 : 1.0);
   if (bad > 0.0) {

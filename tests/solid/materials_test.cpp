@@ -154,7 +154,7 @@ TEST_CASE("Material JSON: the contract's example reads; bad input is refused by 
 
 TEST_CASE("Jaumann rate: a rigidly rotating stress state rotates with the body", "[materials][strength]") {
   // dS/dt = Omega S - S Omega for a pure spin; integrated with RK4 over a quarter turn, S must
-  // equal R S0 R^T. The stress rate comes from the solid stage itself (solid::material_rates).
+  // equal R S0 R^T. The stress rate comes from the solid stage itself (material_group_rates).
   ParticleStore store;
   store.resize_owned(1);
   const auto material = material_from_json(ConfigSection(rock(), "test", ""));
@@ -171,7 +171,7 @@ TEST_CASE("Jaumann rate: a rigidly rotating stress state rotates with the body",
   const std::vector<std::uint32_t> members{0};
   auto rate = [&](const SymTensor& S) {
     store.get<field::DeviatoricStress>()[0] = S;
-    solid::material_rates(store, material, members, numerics, 2.0);
+    material_group_rates(store, material, members, numerics, 2.0);
     return store.get<field::DeviatoricStressRate>()[0];
   };
   auto axpy = [](const SymTensor& a, double f, const SymTensor& b) {

@@ -60,12 +60,8 @@ void WeibullDamage::limit_pressure(double* pressure_Pa, const double* damage, st
   for (const auto i : indices) pressure_Pa[i] = damaged_pressure(pressure_Pa[i], damage[i], p_.P_min_Pa, p_.P_d_min_Pa);
 }
 
-std::unique_ptr<WeibullDamage> damage_from_json(ConfigSection s) {
-  const std::string model = s.choice("model", "none", {"none", "weibull"});
-  if (model == "none") {
-    s.finish();
-    return nullptr;
-  }
+namespace {
+std::unique_ptr<WeibullDamage> read_weibull(ConfigSection& s) {
   WeibullParameters p;
   p.k_per_m3 = s.number("k_per_m3", p.k_per_m3, 0.0, 1e60, false);
   p.m = s.number("m", p.m, 1.0, 100.0);
@@ -86,5 +82,17 @@ std::unique_ptr<WeibullDamage> damage_from_json(ConfigSection s) {
   }
   return std::make_unique<WeibullDamage>(p);
 }
+}  // namespace
+
+DamageRegistry& damage_registry() {
+  static DamageRegistry registry = [] {
+    DamageRegistry r;
+    r.add("weibull", read_weibull);
+    return r;
+  }();
+  return registry;
+}
+
+std::unique_ptr<WeibullDamage> damage_from_json(ConfigSection s) { return damage_registry().create(s); }
 
 }  // namespace deflect::solver

@@ -41,12 +41,8 @@ double StrainAlphaPorosity::compaction_strain_rate(double divv, double du) const
   return divv - p_.gruneisen_s0 / (p_.c_s0_m_s * p_.c_s0_m_s) * du;
 }
 
-std::unique_ptr<StrainAlphaPorosity> porosity_from_json(ConfigSection s, double reference_sound_speed_m_s) {
-  const std::string model = s.choice("model", "none", {"none", "strain_alpha"});
-  if (model == "none") {
-    s.finish();
-    return nullptr;
-  }
+namespace {
+std::unique_ptr<StrainAlphaPorosity> read_strain_alpha(ConfigSection& s, double reference_sound_speed_m_s) {
   StrainAlphaParameters p;
   // phi in [0, 1): the half-open range is checked here, so the message states it exactly.
   const auto& porosity = s.raw("porosity");
@@ -71,6 +67,20 @@ std::unique_ptr<StrainAlphaPorosity> porosity_from_json(ConfigSection s, double 
   if (p.porosity == 0.0) return nullptr;
   if (p.eps_x >= p.eps_e) s.fail("eps_x", "a number below eps_e");
   return std::make_unique<StrainAlphaPorosity>(p);
+}
+}  // namespace
+
+PorosityRegistry& porosity_registry() {
+  static PorosityRegistry registry = [] {
+    PorosityRegistry r;
+    r.add("strain_alpha", read_strain_alpha);
+    return r;
+  }();
+  return registry;
+}
+
+std::unique_ptr<StrainAlphaPorosity> porosity_from_json(ConfigSection s, double reference_sound_speed_m_s) {
+  return porosity_registry().create(s, reference_sound_speed_m_s);
 }
 
 }  // namespace deflect::solver

@@ -77,20 +77,19 @@ void CollinsStrength::yield_stress(StrengthInput in, double* Y, std::span<const 
   for (const auto i : indices) Y[i] = collins_yield(p_, in.pressure[i], in.damage[i], in.distension[i]);
 }
 
-std::unique_ptr<StrengthModel> strength_from_json(ConfigSection s) {
-  const std::string model = s.choice("model", "none", {"none", "von_mises", "collins"});
-  if (model == "none") {
-    s.finish();
-    return nullptr;
-  }
-  constexpr double huge_Pa = 1e15;  // far above any rock or metal modulus
-  if (model == "von_mises") {
-    VonMisesParameters p;
-    p.Y_Pa = s.number("Y_Pa", 0.0, huge_Pa);
-    p.G_Pa = s.number("G_Pa", 0.0, huge_Pa);
-    s.finish();
-    return std::make_unique<VonMisesStrength>(p);
-  }
+namespace {
+
+constexpr double huge_Pa = 1e15;  // far above any rock or metal modulus
+
+std::unique_ptr<StrengthModel> read_von_mises(ConfigSection& s) {
+  VonMisesParameters p;
+  p.Y_Pa = s.number("Y_Pa", 0.0, huge_Pa);
+  p.G_Pa = s.number("G_Pa", 0.0, huge_Pa);
+  s.finish();
+  return std::make_unique<VonMisesStrength>(p);
+}
+
+std::unique_ptr<StrengthModel> read_collins(ConfigSection& s) {
   CollinsParameters p;
   p.Y_s0_Pa = s.number("Y_s0_Pa", 0.0, huge_Pa);
   p.Y_d0_Pa = s.number("Y_d0_Pa", 0.0, huge_Pa);
@@ -105,5 +104,19 @@ std::unique_ptr<StrengthModel> strength_from_json(ConfigSection s) {
   if (p.Y_M_Pa <= p.Y_s0_Pa) s.fail("Y_M_Pa", "a number in (Y_s0_Pa = " + format(p.Y_s0_Pa) + ", " + format(huge_Pa) + "]");
   return std::make_unique<CollinsStrength>(p);
 }
+
+}  // namespace
+
+StrengthRegistry& strength_registry() {
+  static StrengthRegistry registry = [] {
+    StrengthRegistry r;
+    r.add("von_mises", read_von_mises);
+    r.add("collins", read_collins);
+    return r;
+  }();
+  return registry;
+}
+
+std::unique_ptr<StrengthModel> strength_from_json(ConfigSection s) { return strength_registry().create(s); }
 
 }  // namespace deflect::solver

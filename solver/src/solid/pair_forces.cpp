@@ -1,11 +1,12 @@
-// The solid pair loop: PHYSICS.md §1 with sigma = S - P I.
-//   dv_i/dt = sum_j m_j [A_i + A_j + T_ij - Pi_ij I] grad_i W_ij,   A = (f_ij S - P I) / rho^2
-//   du_i/dt = -sum_j m_j v_ij . (A_i + T_ij/2 - Pi_ij I/2) grad_i W_ij
-// The same pair factors enter i's and j's equations, so every pair exchanges equal and opposite
-// momentum and the pair's work on the two particles sums to zero: total energy is conserved by
-// the semi-discrete equations (the artificial stress T and the viscosity Pi split their work
-// half and half, as the viscosity does in hydro.cpp).
+// The solid pair sweep: PHYSICS.md §1 with sigma = S - P I (the pair terms: pair/solid_pair.hpp),
+// plus the velocity gradient -sum_j V_j v_ij (x) grad W_ij and, where the correction is on, its
+// correction matrix. Compiled once per kernel and per correction setting, so a run pays only for
+// the physics it has.
 #include "solid.hpp"
+
+#include "deflect/solver/pair/gradient_pair.hpp"
+#include "deflect/solver/pair/solid_pair.hpp"
+#include "deflect/solver/pair_loop.hpp"
 
 #include <Eigen/Eigenvalues>
 
@@ -19,7 +20,7 @@ namespace {
 
 /// Gray, Monaghan & Swift (2001) eq. 2.4-2.7: R = -eps sum over tensile principal stresses of
 /// sigma_a / rho^2 e_a e_a^T. Zero for a state without tension.
-Matrix3 artificial_stress(const SymTensor& S, double P, double rho, double epsilon) {
+SymTensor artificial_stress(const SymTensor& S, double P, double rho, double epsilon) {
   Matrix3 sigma = to_matrix(S);
   sigma.diagonal().array() -= P;
   Eigen::SelfAdjointEigenSolver<Matrix3> eigen;
@@ -29,121 +30,138 @@ Matrix3 artificial_stress(const SymTensor& S, double P, double rho, double epsil
     const double s = eigen.eigenvalues()[a];
     if (s > 0.0) R -= (epsilon * s / (rho * rho)) * eigen.eigenvectors().col(a) * eigen.eigenvectors().col(a).transpose();
   }
-  return R;
+  return to_sym(R);
 }
 
-}  // namespace
+struct Empty {};
 
-void solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel, const NumericsConfig& numerics) {
+template <bool Correct>
+struct SolidSum {
+  Vec3 a = Vec3::Zero();
+  double du = 0.0, drho = 0.0, mu_max = 0.0;
+  Matrix3 gradient = Matrix3::Zero();
+  [[no_unique_address]] std::conditional_t<Correct, Matrix3, Empty> correction{};
+  SolidSum() {
+    if constexpr (Correct) correction.setZero();
+  }
+  void merge(const SolidSum& o) {
+    a += o.a;
+    du += o.du;
+    drho += o.drho;
+    mu_max = std::max(mu_max, o.mu_max);
+    gradient += o.gradient;
+    if constexpr (Correct) correction += o.correction;
+  }
+};
+
+// det M > 0.1: the stress rate takes the corrected gradient only from a well-filled
+// neighbourhood (NumericsConfig::correct_velocity_gradient).
+constexpr double kSolidGradientMinDeterminant = 0.1;
+
+template <bool Correct, class W>
+void solid_sweep(ParticleStore& store, const PairList& pairs, const std::vector<pair::SolidSide>& sides,
+                 const NumericsConfig& numerics, W) {
   const std::size_t n = store.n_owned();
-  const std::size_t n_all = store.size();
   const auto& x = store.get<field::Position>();
-  const auto& v = store.get<field::Velocity>();
-  const auto& m = store.get<field::Mass>();
   const auto& h = store.get<field::SmoothingLength>();
   const auto& rho = store.get<field::Density>();
-  const auto& P = store.get<field::Pressure>();
-  const auto& c = store.get<field::SoundSpeed>();
-  const auto& S = store.get<field::DeviatoricStress>();
-  const auto& D = store.get<field::Damage>();
   auto& a = store.get<field::Acceleration>();
   auto& du = store.get<field::EnergyRate>();
   auto& drho = store.get<field::DensityRate>();
   auto& divv = store.get<field::VelocityDivergence>();
   auto& mu_max = store.get<field::MaxViscousSignal>();
   auto& grad_v = store.get<field::VelocityGradient>();
-  std::fill(a.begin(), a.begin() + n, Vec3::Zero());
-  std::fill(du.begin(), du.begin() + n, 0.0);
-  std::fill(drho.begin(), drho.begin() + n, 0.0);
-  std::fill(mu_max.begin(), mu_max.begin() + n, 0.0);
-  std::fill(grad_v.begin(), grad_v.begin() + n, Matrix3::Zero());
-  std::vector<Matrix3> correction(n, Matrix3::Zero());
-
-  // Each particle's stress term sigma / rho^2 split into deviatoric and pressure parts, and its
-  // artificial stress, for owned particles and ghosts alike (ghosts carry S, P, rho, D).
-  std::vector<Matrix3> dev_term(n_all);
-  std::vector<double> pressure_term(n_all);
-  for (std::size_t i = 0; i < n_all; ++i) {
-    const double inv_rho2 = 1.0 / (rho[i] * rho[i]);
-    dev_term[i] = to_matrix(S[i]) * inv_rho2;
-    pressure_term[i] = P[i] * inv_rho2;
-  }
+  const auto& visc = numerics.viscosity;
   const auto& as = numerics.artificial_stress;
   const bool use_artificial_stress = as.epsilon > 0.0;
-  std::vector<Matrix3> R;
-  if (use_artificial_stress) {
-    R.resize(n_all);
-    for (std::size_t i = 0; i < n_all; ++i) R[i] = artificial_stress(S[i], P[i], rho[i], as.epsilon);
-  }
 
-  const double extent = kernel.extent();
-  const auto& visc = numerics.viscosity;
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const std::uint32_t i = pairs.first[k], j = pairs.second[k];
-    const Vec3 r_ij = x[i] - x[j];
-    const double r2 = r_ij.squaredNorm();
-    const double h_ij = 0.5 * (h[i] + h[j]);
-    if (r2 >= extent * extent * h_ij * h_ij) continue;
-    const double r = std::sqrt(r2);
-    const Vec3 grad_w = r_ij * kernel.gradient_factor(r, h_ij);  // grad_i W_ij
-    const Vec3 v_ij = v[i] - v[j];
-    const double vr = v_ij.dot(r_ij);
-
-    const auto [pi_ij, mu] = monaghan_gingold(visc, vr, r2, h_ij, c[i], c[j], rho[i], rho[j]);
-
-    // Pair damage coupling: a damaged pair transmits no deviatoric tension. When the pair's
-    // normal stress along r_ij is tensile, the deviatoric parts are scaled by 1 - max(D_i, D_j);
-    // in compression a damaged pair keeps its (damaged-branch) shear stress and its pressure.
-    double coupling = 1.0;
-    const double d_max = std::max(D[i], D[j]);
-    if (d_max > 0.0 && r > 0.0) {
-      const Vec3 e = r_ij / r;
-      const double normal = e.dot((dev_term[i] + dev_term[j]) * e) - (pressure_term[i] + pressure_term[j]);
-      if (normal > 0.0) coupling = 1.0 - std::min(d_max, 1.0);
-    }
-    Matrix3 A_i = coupling * dev_term[i];
-    A_i.diagonal().array() -= pressure_term[i];
-    Matrix3 A_j = coupling * dev_term[j];
-    A_j.diagonal().array() -= pressure_term[j];
-
-    Matrix3 shared = Matrix3::Zero();  // pair terms whose work is split half and half
-    shared.diagonal().array() -= pi_ij;
+  using Sum = SolidSum<Correct>;
+  // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
+  static thread_local PairAccumulators<Sum> sums_storage;
+  auto& sums = sums_storage;
+  for_each_pair<Cutoff::symmetric>(pairs, x, h, n, W::extent, sums, [&](const PairGeometry& g, Sum* acc_i, Sum* acc_j) {
+    const pair::SolidSide& si = sides[g.i];
+    const pair::SolidSide& sj = sides[g.j];
+    const Vec3 grad_w = g.r_ij * W::gradient_factor(g.r, g.h_ij);  // grad_i W_ij
+    double weight = 0.0;
     if (use_artificial_stress) {
-      const double dp = h_ij / numerics.nodes_per_h;  // the particle spacing h refers to
-      const double f = kernel.value(r, h_ij) / kernel.value(dp, h_ij);
-      shared += std::pow(f, as.exponent) * (R[i] + R[j]);
+      const double dp = g.h_ij / numerics.nodes_per_h;  // the particle spacing h refers to
+      weight = std::pow(W::value(g.r, g.h_ij) / W::value(dp, g.h_ij), as.exponent);
     }
-
-    const Vec3 force_per_mass2 = (A_i + A_j + shared) * grad_w;
-    const Vec3 half_shared = 0.5 * (shared * grad_w);
-    if (i < n) {
-      a[i] += m[j] * force_per_mass2;
-      du[i] -= m[j] * v_ij.dot(A_i * grad_w + half_shared);
-      drho[i] += m[j] * v_ij.dot(grad_w);
-      mu_max[i] = std::max(mu_max[i], -mu);
-      const double volume_j = m[j] / rho[j];
-      grad_v[i] -= volume_j * v_ij * grad_w.transpose();
-      correction[i] -= volume_j * r_ij * grad_w.transpose();
+    const pair::SolidPairTerms t = pair::solid_pair(si, sj, g.r_ij, g.r2, g.r, g.h_ij, grad_w, visc, weight);
+    if (acc_i) {
+      acc_i->a += sj.m * t.force_per_mass2;
+      acc_i->du -= sj.m * t.energy_i;
+      acc_i->drho += sj.m * t.work;
+      acc_i->mu_max = std::max(acc_i->mu_max, -t.mu);
+      acc_i->gradient.noalias() -= (sj.volume * t.v_ij) * grad_w.transpose();
+      if constexpr (Correct) acc_i->correction.noalias() -= (sj.volume * g.r_ij) * grad_w.transpose();
     }
-    if (j < n) {
-      a[j] -= m[i] * force_per_mass2;
-      du[j] -= m[i] * v_ij.dot(A_j * grad_w + half_shared);
-      drho[j] += m[i] * v_ij.dot(grad_w);
-      mu_max[j] = std::max(mu_max[j], -mu);
-      const double volume_i = m[i] / rho[i];
-      grad_v[j] -= volume_i * v_ij * grad_w.transpose();
-      correction[j] -= volume_i * r_ij * grad_w.transpose();
+    if (acc_j) {
+      acc_j->a -= si.m * t.force_per_mass2;
+      acc_j->du -= si.m * t.energy_j;
+      acc_j->drho += si.m * t.work;
+      acc_j->mu_max = std::max(acc_j->mu_max, -t.mu);
+      acc_j->gradient.noalias() -= (si.volume * t.v_ij) * grad_w.transpose();
+      if constexpr (Correct) acc_j->correction.noalias() -= (si.volume * g.r_ij) * grad_w.transpose();
     }
-  }
-  for (std::size_t i = 0; i < n; ++i) {
+  });
+  parallel_for(n, [&](std::size_t i) {
+    const Sum& s = sums[i];
+    a[i] = s.a;
+    du[i] = s.du;
+    drho[i] = s.drho;
+    mu_max[i] = s.mu_max;
     divv[i] = -drho[i] / rho[i];
-    // The raw sum equals (true gradient) M_i; undo M_i where it is well conditioned (a full
-    // neighbourhood has M ~ I; a particle with almost no neighbours keeps the raw estimate).
-    if (numerics.correct_velocity_gradient) {
-      const double det = correction[i].determinant();
-      if (std::isfinite(det) && det > 0.1) grad_v[i] = grad_v[i] * correction[i].inverse();
+    // The raw sum equals (true gradient) M_i; undo M_i where it is well conditioned.
+    if constexpr (Correct) {
+      grad_v[i] = pair::corrected_gradient(s.gradient, s.correction, kSolidGradientMinDeterminant, false);
+    } else {
+      grad_v[i] = s.gradient;
     }
-  }
+  });
+}
+
+}  // namespace
+
+void solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel, const NumericsConfig& numerics) {
+  const std::size_t n_all = store.size();
+  const auto& v = store.get<field::Velocity>();
+  const auto& m = store.get<field::Mass>();
+  const auto& rho = store.get<field::Density>();
+  const auto& P = store.get<field::Pressure>();
+  const auto& c = store.get<field::SoundSpeed>();
+  const auto& S = store.get<field::DeviatoricStress>();
+  const auto& D = store.get<field::Damage>();
+  const auto& as = numerics.artificial_stress;
+  const bool use_artificial_stress = as.epsilon > 0.0;
+
+  // Each particle's side of its pairs, owned and ghosts alike (ghosts carry S, P, rho, D), once
+  // per evaluation rather than once per pair.
+  // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
+  static thread_local std::vector<pair::SolidSide> sides_storage;
+  auto& sides = sides_storage;
+  sides.resize(n_all);
+  parallel_for(n_all, [&](std::size_t i) {
+    pair::SolidSide& s = sides[i];
+    const double inv_rho2 = 1.0 / (rho[i] * rho[i]);
+    s.v = v[i];
+    s.m = m[i];
+    s.rho = rho[i];
+    s.volume = m[i] / rho[i];
+    s.c = c[i];
+    s.P_over_rho2 = P[i] * inv_rho2;
+    for (int k = 0; k < 6; ++k) s.S_over_rho2[k] = S[i][k] * inv_rho2;
+    s.damage = D[i];
+    s.artificial_stress = use_artificial_stress ? artificial_stress(S[i], P[i], rho[i], as.epsilon) : SymTensor{};
+  });
+  with_kernel(kernel.type(), [&](auto W) {
+    if (numerics.correct_velocity_gradient) {
+      solid_sweep<true>(store, pairs, sides, numerics, W);
+    } else {
+      solid_sweep<false>(store, pairs, sides, numerics, W);
+    }
+  });
 }
 
 }  // namespace deflect::solver::solid

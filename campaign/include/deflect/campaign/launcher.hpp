@@ -124,6 +124,8 @@ struct LauncherConfig {
   std::string kind = "local";       // "inprocess" | "local" | "slurm"
   int cores = 1;                    // local: core budget shared by all running jobs
   int ranks_per_run = 1;            // MPI ranks per run (local and slurm)
+  int threads_per_rank = 1;         // OpenMP threads per rank (local: counted in the core budget,
+                                    // OMP_NUM_THREADS of the job; slurm: the default cpus_per_task)
   SolverCommand solver;             // what a job runs
   nlohmann::json slurm = nlohmann::json::object();  // the "slurm" object, read by the Slurm launcher
 };

@@ -41,9 +41,10 @@ class Domain {
   /// is to be reused). Collective.
   void build_ghosts(ParticleStore& store, double kernel_extent);
 
-  /// Re-sends every ghost-role field (the set build_ghosts copies) along the plan of the last
-  /// build_ghosts: the same particles in the same order, positions shifted by the same periodic
-  /// image. The halo of a reused pair list is refreshed this way. Collective.
+  /// Re-sends every ghost-role field that a step changes (not the role::constant ones: mass,
+  /// ids, material) along the plan of the last build_ghosts: the same particles in the same
+  /// order, positions shifted by the same periodic image. The halo of a reused pair list is
+  /// refreshed this way. Collective.
   void refresh_ghosts(ParticleStore& store);
 
   /// Re-sends the listed fields to the ghosts of the last build_ghosts (same particles, same

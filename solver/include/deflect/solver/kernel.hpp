@@ -4,7 +4,10 @@
 //
 // The polynomials are evaluated directly rather than tabulated: a 3-branch polynomial costs
 // fewer cycles than a table lookup with interpolation and carries no interpolation error.
+// Each kernel is also a type (kernel_shapes::*) so that a pair loop is compiled once per kernel
+// with the polynomial inlined (with_kernel); Kernel is the run-time-chosen face of the same code.
 #include <cmath>
+#include <numbers>
 #include <string>
 
 namespace deflect::solver {
@@ -13,6 +16,109 @@ enum class KernelType { cubic_spline, quintic_spline, wendland_c4 };
 
 KernelType kernel_type_from_name(const std::string& name);  // throws std::invalid_argument
 const char* kernel_name(KernelType type);
+
+namespace kernel_shapes {
+
+struct CubicSpline {  // Monaghan & Lattanzio (1985) M4
+  static constexpr KernelType type = KernelType::cubic_spline;
+  static constexpr double extent = 2.0;
+  static constexpr double sigma = 1.0 / std::numbers::pi;
+  static double shape(double q) {
+    if (q < 1.0) return 1.0 - 1.5 * q * q + 0.75 * q * q * q;
+    if (q < 2.0) {
+      const double t = 2.0 - q;
+      return 0.25 * t * t * t;
+    }
+    return 0.0;
+  }
+  static double shape_derivative_over_q(double q) {
+    if (q < 1.0) return -3.0 + 2.25 * q;
+    if (q < 2.0) {
+      const double t = 2.0 - q;
+      return -0.75 * t * t / q;
+    }
+    return 0.0;
+  }
+};
+
+struct QuinticSpline {  // Schoenberg M6, support 3h
+  static constexpr KernelType type = KernelType::quintic_spline;
+  static constexpr double extent = 3.0;
+  static constexpr double sigma = 1.0 / (120.0 * std::numbers::pi);
+  static double shape(double q) {
+    if (q >= 3.0) return 0.0;
+    auto p5 = [](double t) { return t * t * t * t * t; };
+    double w = p5(3.0 - q);
+    if (q < 2.0) w -= 6.0 * p5(2.0 - q);
+    if (q < 1.0) w += 15.0 * p5(1.0 - q);
+    return w;
+  }
+  static double shape_derivative_over_q(double q) {
+    if (q >= 3.0) return 0.0;
+    if (q < 1.0) {
+      // Expanded so the 1/q cancels analytically: w'(q)/q is a polynomial on [0, 1).
+      // w(q) = 66 - 60 q^2 + 30 q^4 - 10 q^5 there.
+      return -120.0 + 120.0 * q * q - 50.0 * q * q * q;
+    }
+    auto p4 = [](double t) { return t * t * t * t; };
+    double dw = -5.0 * p4(3.0 - q);
+    if (q < 2.0) dw += 30.0 * p4(2.0 - q);
+    return dw / q;
+  }
+};
+
+struct WendlandC4 {  // Wendland (1995) C4 in 3D, written with support 2h (s = q/2)
+  static constexpr KernelType type = KernelType::wendland_c4;
+  static constexpr double extent = 2.0;
+  static constexpr double sigma = 495.0 / (256.0 * std::numbers::pi);
+  static double shape(double q) {
+    const double s = 0.5 * q;
+    if (s >= 1.0) return 0.0;
+    const double t = 1.0 - s;
+    const double t2 = t * t;
+    return t2 * t2 * t2 * (1.0 + 6.0 * s + (35.0 / 3.0) * s * s);
+  }
+  static double shape_derivative_over_q(double q) {
+    // d/dq of (1-s)^6 (1 + 6 s + 35/3 s^2) with s = q/2 equals -(56/3) s (1-s)^5 (1 + 5 s) * (1/2);
+    // divided by q = 2 s: -(14/3) (1-s)^5 (1 + 5 s).
+    const double s = 0.5 * q;
+    if (s >= 1.0) return 0.0;
+    const double t = 1.0 - s;
+    const double t2 = t * t;
+    return -(14.0 / 3.0) * t2 * t2 * t * (1.0 + 5.0 * s);
+  }
+};
+
+}  // namespace kernel_shapes
+
+/// W and its gradient factor for a kernel known at compile time (the pair loops' form).
+template <class Shape>
+struct TypedKernel {
+  static constexpr double extent = Shape::extent;
+  static constexpr double sigma = Shape::sigma;
+  /// W(r, h) [1/m^3].
+  static double value(double r, double h) {
+    const double inv_h = 1.0 / h;
+    return Shape::sigma * inv_h * inv_h * inv_h * Shape::shape(r * inv_h);
+  }
+  /// (1/r) dW/dr [1/m^5]; grad_i W_ij = r_ij * gradient_factor(|r_ij|, h). Finite at r = 0.
+  static double gradient_factor(double r, double h) {
+    const double inv_h = 1.0 / h;
+    const double q = r * inv_h;
+    return Shape::sigma * inv_h * inv_h * inv_h * inv_h * inv_h * Shape::shape_derivative_over_q(q);
+  }
+};
+
+/// Calls fn(TypedKernel<Shape>{}) for the kernel `type`: one compiled loop per kernel.
+template <class Fn>
+decltype(auto) with_kernel(KernelType type, Fn&& fn) {
+  switch (type) {
+    case KernelType::quintic_spline: return fn(TypedKernel<kernel_shapes::QuinticSpline>{});
+    case KernelType::wendland_c4: return fn(TypedKernel<kernel_shapes::WendlandC4>{});
+    case KernelType::cubic_spline: break;
+  }
+  return fn(TypedKernel<kernel_shapes::CubicSpline>{});
+}
 
 class Kernel {
  public:

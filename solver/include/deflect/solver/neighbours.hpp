@@ -11,6 +11,7 @@
 // loops skip pairs beyond the support anyway (the kernels are 0 there).
 #include "deflect/solver/particles.hpp"
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -23,10 +24,45 @@ struct PairList {
   std::size_t size() const { return first.size(); }
 };
 
-/// k-d tree search (nanoflann). `n_owned` separates owned particles from ghosts.
-/// Each particle is queried with its own radius extent*h_i and keeps partners with h_j < h_i
-/// (ties broken by index), so each pair is found exactly once, from its larger-h member.
-/// `kernel_extent` is the reach in units of h: extent * (1 + skin) for a reusable list.
+/// Cell-linked lists on a hierarchy of cell sizes (one level per factor 2 of h), half stencil
+/// within a level, owned particles and ghosts binned together; neighbours.cpp says how each pair
+/// is found exactly once and why the order is deterministic. Keeps its bins and per-thread
+/// buffers between calls (no allocation per build once warm).
+class CellPairSearch {
+ public:
+  /// Every pair with r_ij < kernel_extent * max(h_i, h_j), each once, no ghost-ghost pair.
+  void find(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
+            double kernel_extent, PairList& pairs);
+  /// Number of levels of the last find (for tests and statistics).
+  std::size_t levels() const { return levels_.size(); }
+
+ private:
+  struct Level {
+    Vec3 lower = Vec3::Zero(), upper = Vec3::Zero();  // [m] bounding box of the level's particles
+    double cell = 0.0, inv_cell = 0.0;                 // [m], [1/m]
+    double reach_max = 0.0;                            // [m] largest extent*h on the level
+    std::array<int, 3> dims{1, 1, 1};
+    std::size_t count = 0;
+    std::vector<std::uint32_t> cell_start;  // CSR offsets into members, one per cell + 1
+    std::vector<std::uint32_t> fill;        // scratch of the counting sort
+    std::vector<std::uint32_t> members;     // particle indices, by cell, ascending within a cell
+    std::array<int, 3> coordinates(const Vec3& p) const;
+    std::size_t index(int x, int y, int z) const {
+      return (static_cast<std::size_t>(z) * dims[1] + static_cast<std::size_t>(y)) * dims[0] + static_cast<std::size_t>(x);
+    }
+  };
+  void bin(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, double kernel_extent);
+  void scan_cell(int level, std::size_t cell, std::span<const Vec3> positions, std::span<const double> smoothing_lengths,
+                 std::size_t n_owned, double kernel_extent, PairList& out) const;
+
+  std::vector<Level> levels_;
+  std::vector<std::uint8_t> level_of_;
+  std::vector<std::uint32_t> cell_of_;
+  std::vector<PairList> per_thread_;
+};
+
+/// One-shot CellPairSearch. `n_owned` separates owned particles from ghosts; `kernel_extent` is
+/// the reach in units of h: extent * (1 + skin) for a reusable list.
 void find_pairs(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
                 double kernel_extent, PairList& pairs);
 

@@ -23,6 +23,9 @@ inline constexpr unsigned migrate = 2u;  // travels with a particle when it chan
 inline constexpr unsigned output = 4u;   // written to snapshots
 inline constexpr unsigned restart = 8u;  // needed to continue a run bit-for-bit
 inline constexpr unsigned state = migrate | restart;
+// A ghost field that no step changes (mass, ids, material): sent when the halo is built, not when
+// the ghosts of a kept halo are refreshed.
+inline constexpr unsigned constant = 16u;
 }  // namespace role
 
 namespace field {
@@ -36,12 +39,12 @@ namespace field {
 // Integrated state.
 DEFLECT_FIELD(Position, Vec3, "position", "m", role::ghost | role::state | role::output);
 DEFLECT_FIELD(Velocity, Vec3, "velocity", "m/s", role::ghost | role::state | role::output);
-DEFLECT_FIELD(Mass, double, "mass", "kg", role::ghost | role::state | role::output);
+DEFLECT_FIELD(Mass, double, "mass", "kg", role::ghost | role::constant | role::state | role::output);
 DEFLECT_FIELD(SmoothingLength, double, "smoothing_length", "m", role::ghost | role::state | role::output);
 DEFLECT_FIELD(Density, double, "density", "kg/m^3", role::ghost | role::state | role::output);
 DEFLECT_FIELD(SpecificEnergy, double, "specific_internal_energy", "J/kg", role::ghost | role::state | role::output);
-DEFLECT_FIELD(MaterialId, std::int32_t, "material_id", "1", role::ghost | role::state | role::output);
-DEFLECT_FIELD(GlobalId, std::int64_t, "id", "1", role::ghost | role::state);
+DEFLECT_FIELD(MaterialId, std::int32_t, "material_id", "1", role::ghost | role::constant | role::state | role::output);
+DEFLECT_FIELD(GlobalId, std::int64_t, "id", "1", role::ghost | role::constant | role::state);
 // Kick state of the leapfrog (values at the half step).
 DEFLECT_FIELD(VelocityHalf, Vec3, "velocity_half", "m/s", role::state);
 DEFLECT_FIELD(SpecificEnergyHalf, double, "specific_internal_energy_half", "J/kg", role::state);

@@ -7,6 +7,7 @@
 #include "deflect/solver/kernel.hpp"
 #include "deflect/solver/materials/material.hpp"
 #include "deflect/solver/neighbours.hpp"
+#include "deflect/solver/numerics.hpp"
 #include "deflect/solver/particles.hpp"
 
 #include <functional>
@@ -16,52 +17,6 @@
 #include <vector>
 
 namespace deflect::solver {
-
-enum class DensityMode { continuity, summation };
-
-/// Gray, Monaghan & Swift (2001) artificial stress against the tensile instability: each
-/// particle's tensile principal stresses give R = -epsilon sigma_tensile / rho^2 (rotated back), and
-/// a pair adds (R_i + R_j) f^n with f = W(r) / W(dp), dp = h / nodes_per_h the particle spacing.
-struct ArtificialStressParameters {
-  double epsilon = 0.0;   // [1] 0 switches it off; GMS use 0.2-0.3
-  double exponent = 4.0;  // [1] n
-};
-
-/// How the deviatoric stress rate is made objective.
-enum class StressRotation {
-  jaumann,  // dS/dt = 2 G dev(eps_dot) + Omega S - S Omega
-  none,     // dS/dt = 2 G dev(eps_dot): for comparison with codes that drop the rotation terms
-};
-
-struct NumericsConfig {
-  KernelType kernel = KernelType::cubic_spline;
-  double nodes_per_h = 1.2;          // h = nodes_per_h * (m/rho)^(1/3); cubic: ~57 neighbours
-  DensityMode density = DensityMode::continuity;
-  double cfl = 0.25;                 // Courant factor
-  double max_dt_growth = 2.0;        // per step
-  double max_h_ratio = 1.25;         // per step
-  double h_min = 0.0;                // [m]
-  double h_max = 1e300;              // [m]
-  double dt_collapse_ratio = 1e-9;   // dt below this fraction of the largest dt so far is a failure
-  int rebalance_interval = 20;       // steps between re-partitions
-  // [1] pair-search skin as a fraction of the kernel support: the pair list and the halo are
-  // searched out to (1 + skin) extent max(h) and reused until a particle may have used up its
-  // share (docs/solver.md, "Pair search"); 0 rebuilds both every derivative evaluation.
-  double neighbour_skin = 0.15;
-  ViscosityParameters viscosity;
-  // Solid mechanics (used only when some material has strength, damage or porosity).
-  ArtificialStressParameters artificial_stress;
-  StressRotation stress_rotation = StressRotation::jaumann;
-  bool correct_velocity_gradient = true;  // apply the linear correction matrix M_i where det M_i > 0.1
-  // Continuity density of a solid-run particle is kept >= this fraction of its material's reference
-  // density: a particle torn off at hypervelocity can otherwise integrate rho through zero.
-  double min_density_fraction = 1e-3;
-};
-
-/// Reads {"kernel", "nodes_per_h", "density", "cfl", "viscosity": {"linear","quadratic"}, ...}.
-NumericsConfig numerics_from_json(ConfigSection section);
-nlohmann::json to_json(const NumericsConfig& numerics);
-
 
 /// Stops a run that produced a non-finite value or a collapsing time step.
 class SimulationError : public std::runtime_error {
@@ -165,6 +120,7 @@ class Simulation {
   void apply_density_floor(std::vector<double>& density) const;
   std::vector<double> matrix_density_;  // scratch of the EOS stage: alpha rho of porous particles
   ParticleStore store_;
+  CellPairSearch pair_search_;  // keeps its bins and buffers between rebuilds
   PairList listed_pairs_;  // skin-enlarged, kept between rebuilds
   PairList pairs_;         // the listed pairs inside the true support, this evaluation
   SkinReference pair_reference_;     // positions and h the pair list was built from

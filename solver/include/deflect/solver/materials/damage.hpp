@@ -4,6 +4,7 @@
 // constitutive laws only; the integration of D^(1/3) and of the activation strain lives in the
 // solid stages (solver/src/solid/).
 #include "deflect/solver/config.hpp"
+#include "deflect/solver/materials/registry.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -59,6 +60,9 @@ class WeibullDamage {
 
 /// Reads {"model": "none" | "weibull", ...}; nullptr for "none". Refuses P_min > 0, P_d_min > 0 and
 /// |P_d_min| > |P_min| with the parameter's name and the allowed range.
+/// Damage models by name: "weibull" (and "none").
+using DamageRegistry = ModelRegistry<WeibullDamage>;
+DamageRegistry& damage_registry();
 std::unique_ptr<WeibullDamage> damage_from_json(ConfigSection section);
 
 }  // namespace deflect::solver

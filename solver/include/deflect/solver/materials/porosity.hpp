@@ -9,6 +9,7 @@
 // with eps_c = eps_x + 2 (1 - alpha_x)/(kappa alpha_x), so alpha and d alpha/d eps are continuous.
 // (The elastic regime keeps alpha constant: the porous elastic wave speed equals the matrix one.)
 #include "deflect/solver/config.hpp"
+#include "deflect/solver/materials/registry.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -49,6 +50,10 @@ class StrainAlphaPorosity {
 /// "c_s0_m_s"}; nullptr for "none". Porosity outside [0, 1) is refused with its name and range.
 /// eps_x defaults to the strain where alpha_x = (1 + alpha0)/2 (halfway compacted); a zero
 /// porosity gives nullptr (nothing to compact). `reference_sound_speed` fills c_s0_m_s when absent.
+/// Porosity models by name: "strain_alpha" (and "none"); the reader also gets the matrix's
+/// reference sound speed [m/s] (the default c_s0 of the compaction model).
+using PorosityRegistry = ModelRegistry<StrainAlphaPorosity, double>;
+PorosityRegistry& porosity_registry();
 std::unique_ptr<StrainAlphaPorosity> porosity_from_json(ConfigSection section, double reference_sound_speed_m_s);
 
 }  // namespace deflect::solver

@@ -4,6 +4,7 @@
 // Jaumann stress rate and the radial return live in the solid stages (solver/src/solid/).
 // Evaluated once per material group over an index list, never switched on per particle.
 #include "deflect/solver/config.hpp"
+#include "deflect/solver/materials/registry.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -92,6 +93,9 @@ class CollinsStrength final : public StrengthModel {
 /// Reads {"model": "none" | "von_mises" | "collins", parameters...}; nullptr for "none" (a fluid).
 /// Refuses negative moduli, Y_d0 > Y_s0, G_d0 > G_s0 and Y_M <= Y_s0 with the parameter's name and
 /// the allowed range; unknown keys are refused.
+/// Strength models by name: "von_mises", "collins" (and "none").
+using StrengthRegistry = ModelRegistry<StrengthModel>;
+StrengthRegistry& strength_registry();
 std::unique_ptr<StrengthModel> strength_from_json(ConfigSection section);
 
 }  // namespace deflect::solver

@@ -1,13 +1,17 @@
 // Per-particle rates of the solid state: PHYSICS.md §3 (Jaumann stress rate), §4 (activation
 // strain and crack growth), §5 (volumetric strain of the compaction model).
-#include "solid.hpp"
+#include "deflect/solver/materials/stages.hpp"
+
+#include "deflect/solver/parallel.hpp"
 
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
 
-namespace deflect::solver::solid {
+namespace deflect::solver {
+
+using Matrix3 = Eigen::Matrix3d;
 
 namespace {
 double largest_eigenvalue(const Matrix3& m) {
@@ -17,8 +21,8 @@ double largest_eigenvalue(const Matrix3& m) {
 }
 }  // namespace
 
-void material_rates(ParticleStore& store, const Material& material, std::span<const std::uint32_t> members,
-                    const NumericsConfig& numerics, double kernel_extent) {
+void material_group_rates(ParticleStore& store, const Material& material, std::span<const std::uint32_t> members,
+                          const NumericsConfig& numerics, double kernel_extent) {
   const auto& grad_v = store.get<field::VelocityGradient>();
   const auto& G = store.get<field::ShearModulus>();
   const auto& S = store.get<field::DeviatoricStress>();
@@ -26,7 +30,7 @@ void material_rates(ParticleStore& store, const Material& material, std::span<co
   const bool rotate = numerics.stress_rotation == StressRotation::jaumann;
 
   if (material.strength) {
-    for (const auto i : members) {
+    parallel_for_each(members, [&](std::uint32_t i) {
       const Matrix3& L = grad_v[i];
       const Matrix3 strain_rate = 0.5 * (L + L.transpose());
       Matrix3 rate = 2.0 * G[i] * strain_rate;
@@ -37,9 +41,9 @@ void material_rates(ParticleStore& store, const Material& material, std::span<co
         rate += spin * s - s * spin;
       }
       S_rate[i] = to_sym(rate);
-    }
+    });
   } else {
-    for (const auto i : members) S_rate[i] = SymTensor{};
+    parallel_for_each(members, [&](std::uint32_t i) { S_rate[i] = SymTensor{}; });
   }
 
   auto& s_rate = store.get<field::CrackFractionRate>();
@@ -55,7 +59,7 @@ void material_rates(ParticleStore& store, const Material& material, std::span<co
     const auto& h = store.get<field::SmoothingLength>();
     const auto& rho = store.get<field::Density>();
     const auto& P = store.get<field::Pressure>();
-    for (const auto i : members) {
+    parallel_for_each(members, [&](std::uint32_t i) {
       const Matrix3& L = grad_v[i];
       const Matrix3 strain = to_matrix(E[i]);
       Matrix3 rate = 0.5 * (L + L.transpose());
@@ -80,21 +84,21 @@ void material_rates(ParticleStore& store, const Material& material, std::span<co
       // share of damage is reached; D never heals.
       s_rate[i] = (limit > 0.0 && s[i] < std::cbrt(limit)) ? p.crack_speed_fraction * c_l[i] / (kernel_extent * h[i])
                                                             : 0.0;
-    }
+    });
   } else {
-    for (const auto i : members) {
+    parallel_for_each(members, [&](std::uint32_t i) {
       s_rate[i] = 0.0;
       E_rate[i] = SymTensor{};
-    }
+    });
   }
 
   auto& eps_rate = store.get<field::VolumetricStrainRate>();
   if (material.porosity) {
     const auto& divv = store.get<field::VelocityDivergence>();
     const auto& du = store.get<field::EnergyRate>();
-    for (const auto i : members) eps_rate[i] = material.porosity->compaction_strain_rate(divv[i], du[i]);
+    parallel_for_each(members, [&](std::uint32_t i) { eps_rate[i] = material.porosity->compaction_strain_rate(divv[i], du[i]); });
   } else {
-    for (const auto i : members) eps_rate[i] = 0.0;
+    parallel_for_each(members, [&](std::uint32_t i) { eps_rate[i] = 0.0; });
   }
 }
 
@@ -111,4 +115,4 @@ void seed_flaws(ParticleStore& store, const WeibullDamage& damage, std::span<con
   }
 }
 
-}  // namespace deflect::solver::solid
+}  // namespace deflect::solver

@@ -1,0 +1,107 @@
+#pragma once
+// The one pair-loop engine. Every pair sweep of the solver (summed density, velocity gradient,
+// gas forces, solid forces) runs through for_each_pair: it owns the iteration over the pair
+// list, the pair geometry (r_ij = x_i - x_j, r, h_ij), the cut-off, the symmetric scatter into
+// owned particles only, and the threads. A sweep supplies a per-particle accumulator type and a
+// pair function; the two-particle physics is a pure function of its own (pair/*.hpp).
+//
+// Threads: the list is cut into one contiguous block per thread; each thread accumulates into a
+// private buffer of accumulators, and the buffers are merged per particle in thread order. No
+// atomics: the sums are a function of the list and the thread count only (the thread count
+// changes only the association of the partial sums, i.e. round-off), and one thread sums in
+// list order exactly.
+#include "deflect/solver/neighbours.hpp"
+#include "deflect/solver/parallel.hpp"
+#include "deflect/solver/particles.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace deflect::solver {
+
+/// The geometry of one pair, computed once by the engine.
+struct PairGeometry {
+  std::uint32_t i = 0, j = 0;
+  Vec3 r_ij = Vec3::Zero();  // [m] x_i - x_j
+  double r2 = 0.0;           // [m^2]
+  double r = 0.0;            // [m]
+  double h_ij = 0.0;         // [m] (h_i + h_j) / 2, the symmetric kernel's h
+};
+
+/// Which pairs a sweep visits.
+enum class Cutoff {
+  symmetric,  // r < extent * (h_i + h_j)/2: the support of W(r, h_ij) (force and gradient sweeps)
+  either,     // r < extent * max(h_i, h_j): every listed pair (gather sums with W(r, h_i), W(r, h_j))
+};
+
+/// Per-thread accumulator buffers of one sweep, kept between calls (no allocation per step).
+/// `Acc` is default-constructible to the zero of its reduction and has merge(const Acc&).
+template <class Acc>
+class PairAccumulators {
+ public:
+  /// The merged accumulator of owned particle i after for_each_pair.
+  const Acc& operator[](std::size_t i) const { return buffers_[0][i]; }
+  Acc& operator[](std::size_t i) { return buffers_[0][i]; }
+  std::size_t size() const { return buffers_.empty() ? 0 : buffers_[0].size(); }
+
+  void prepare(int threads, std::size_t n_owned) {
+    if (buffers_.size() < static_cast<std::size_t>(threads)) buffers_.resize(static_cast<std::size_t>(threads));
+    threads_ = threads;
+    n_ = n_owned;
+  }
+  std::vector<Acc>& buffer(int t) { return buffers_[static_cast<std::size_t>(t)]; }
+  int threads() const { return threads_; }
+  std::size_t n_owned() const { return n_; }
+
+ private:
+  std::vector<std::vector<Acc>> buffers_;
+  int threads_ = 1;
+  std::size_t n_ = 0;
+};
+
+/// Visits every listed pair inside the cut-off: fn(geometry, acc_i, acc_j) with acc_i (acc_j)
+/// the accumulator of i (j) if that particle is owned, else nullptr. Afterwards acc[i] holds each
+/// owned particle's merged sum. `extent` is the kernel support in units of h.
+template <Cutoff cutoff, class Acc, class PairFn>
+void for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
+                   double extent, PairAccumulators<Acc>& acc, PairFn&& fn) {
+  const std::size_t count = pairs.size();
+  const int threads = threads_for(count, 8192);
+  acc.prepare(threads, n_owned);
+  const double extent2 = extent * extent;
+  const std::uint32_t* first = pairs.first.data();
+  const std::uint32_t* second = pairs.second.data();
+  parallel_region(threads, [&](int t) {
+    std::vector<Acc>& mine = acc.buffer(t);
+    mine.assign(n_owned, Acc{});
+    Acc* out = mine.data();
+    const Block block = block_of(count, t, threads);
+    PairGeometry g;
+    for (std::size_t k = block.begin; k < block.end; ++k) {
+      g.i = first[k];
+      g.j = second[k];
+      g.r_ij = x[g.i] - x[g.j];
+      g.r2 = g.r_ij.squaredNorm();
+      g.h_ij = 0.5 * (h[g.i] + h[g.j]);
+      if constexpr (cutoff == Cutoff::symmetric) {
+        if (g.r2 >= extent2 * g.h_ij * g.h_ij) continue;
+      } else {
+        const double h_max = h[g.i] > h[g.j] ? h[g.i] : h[g.j];
+        if (g.r2 >= extent2 * h_max * h_max) continue;
+      }
+      g.r = std::sqrt(g.r2);
+      fn(g, g.i < n_owned ? out + g.i : nullptr, g.j < n_owned ? out + g.j : nullptr);
+    }
+  });
+  if (threads > 1) {
+    // Merge per particle in thread order: deterministic at a fixed thread count.
+    parallel_for(n_owned, [&](std::size_t i) {
+      Acc& total = acc.buffer(0)[i];
+      for (int t = 1; t < threads; ++t) total.merge(acc.buffer(t)[i]);
+    });
+  }
+}
+
+}  // namespace deflect::solver
