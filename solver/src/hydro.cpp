@@ -46,7 +46,7 @@ constexpr double kHydroGradientMinDeterminant = 1e-3;
 
 }  // namespace
 
-void sum_density(ParticleStore& store, const PairList& pairs, const Kernel& kernel) {
+PairCounts sum_density(ParticleStore& store, const PairList& pairs, const Kernel& kernel) {
   const std::size_t n = store.n_owned();
   const auto& x = store.get<field::Position>();
   const auto& m = store.get<field::Mass>();
@@ -55,18 +55,20 @@ void sum_density(ParticleStore& store, const PairList& pairs, const Kernel& kern
   // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
   static thread_local PairAccumulators<DensitySum> sums_storage;
   auto& sums = sums_storage;
+  PairCounts counts;
   with_kernel(kernel.type(), [&](auto W) {
     const double extent = W.extent;
-    for_each_pair<Cutoff::either>(pairs, x, h, n, extent, sums,
-                                  [&](const PairGeometry& g, DensitySum* acc_i, DensitySum* acc_j) {
+    counts = for_each_pair<Cutoff::either>(pairs, x, h, n, extent, sums,
+                                  [&](const PairGeometry& g, DensitySum* acc_i, DensitySum* acc_j) __attribute__((always_inline)) {
                                     if (acc_i && g.r < extent * h[g.i]) acc_i->rho += m[g.j] * W.value(g.r, h[g.i]);
                                     if (acc_j && g.r < extent * h[g.j]) acc_j->rho += m[g.i] * W.value(g.r, h[g.j]);
                                   });
     parallel_for(n, [&](std::size_t i) { rho[i] = m[i] * W.value(0.0, h[i]) + sums[i].rho; });
   });
+  return counts;
 }
 
-void velocity_gradients(ParticleStore& store, const PairList& pairs, const Kernel& kernel) {
+PairCounts velocity_gradients(ParticleStore& store, const PairList& pairs, const Kernel& kernel) {
   const std::size_t n = store.n_owned();
   const auto& x = store.get<field::Position>();
   const auto& v = store.get<field::Velocity>();
@@ -77,9 +79,10 @@ void velocity_gradients(ParticleStore& store, const PairList& pairs, const Kerne
   // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
   static thread_local PairAccumulators<GradientSum> sums_storage;
   auto& sums = sums_storage;
+  PairCounts counts;
   with_kernel(kernel.type(), [&](auto W) {
-    for_each_pair<Cutoff::symmetric>(
-        pairs, x, h, n, W.extent, sums, [&](const PairGeometry& g, GradientSum* acc_i, GradientSum* acc_j) {
+    counts = for_each_pair<Cutoff::symmetric>(
+        pairs, x, h, n, W.extent, sums, [&](const PairGeometry& g, GradientSum* acc_i, GradientSum* acc_j) __attribute__((always_inline)) {
           const Vec3 grad_w = g.r_ij * W.gradient_factor(g.r, g.h_ij);  // grad_i W_ij = -grad_j W_ij
           const Vec3 v_ij = v[g.i] - v[g.j];
           if (acc_i) pair::add_gradient_terms(acc_i->gradient, acc_i->correction, m[g.j] / rho[g.j], v_ij, g.r_ij, grad_w);
@@ -89,10 +92,11 @@ void velocity_gradients(ParticleStore& store, const PairList& pairs, const Kerne
   parallel_for(n, [&](std::size_t i) {
     gradient[i] = pair::corrected_gradient(sums[i].gradient, sums[i].correction, kHydroGradientMinDeterminant, true);
   });
+  return counts;
 }
 
-void hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
-                       const ViscosityParameters& viscosity) {
+PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
+                             const ViscosityParameters& viscosity) {
   const std::size_t n = store.n_owned();
   const std::size_t n_all = store.size();
   const auto& x = store.get<field::Position>();
@@ -132,8 +136,9 @@ void hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel
   // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
   static thread_local PairAccumulators<GasSum> sums_storage;
   auto& sums = sums_storage;
+  PairCounts counts;
   with_kernel(kernel.type(), [&](auto W) {
-    for_each_pair<Cutoff::symmetric>(pairs, x, h, n, W.extent, sums, [&](const PairGeometry& g, GasSum* acc_i, GasSum* acc_j) {
+    counts = for_each_pair<Cutoff::symmetric>(pairs, x, h, n, W.extent, sums, [&](const PairGeometry& g, GasSum* acc_i, GasSum* acc_j) __attribute__((always_inline)) {
       const pair::GasSide& si = sides[g.i];
       const pair::GasSide& sj = sides[g.j];
       const Vec3 grad_w = g.r_ij * W.gradient_factor(g.r, g.h_ij);  // grad_i W_ij
@@ -159,6 +164,7 @@ void hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel
     mu_max[i] = sums[i].mu_max;
     divv[i] = -drho[i] / rho[i];
   });
+  return counts;
 }
 
 void update_smoothing_length(ParticleStore& store, double nodes_per_h, double max_ratio, double h_min,

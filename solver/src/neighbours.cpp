@@ -8,16 +8,20 @@
 // with cell size c_L = R_min 2^L >= R_i. A graded target (h growing 4x outward) thus has 2-3
 // levels, each binned on a grid of its own size, and no particle scans cells sized for another.
 // A pair (i, j) is recorded once:
-//   - same level: from the cell-ordered half stencil (the cell itself with the later particles, and
-//     13 of the 26 neighbour directions), cut-off max(R_i, R_j) <= c_L;
+//   - same level: from a half stencil (the particle's own cell with the particles after it, and the
+//     cells of the half space ahead of it), cut-off max(R_i, R_j) <= the level's largest reach;
 //   - across levels: from the member on the higher level (the larger R, hence the larger h), which
 //     scans the lower level's grid over its own R_i; cut-off R_i = max(R_i, R_j).
 // Pairs of two ghosts are dropped (no owned particle needs them).
 //
-// Determinism: cells are visited in grid order and particles within a cell in index order
-// (a stable counting sort), so the list is a function of the positions alone; threads split the
-// cells into contiguous blocks and their lists are concatenated in block order: the same list for
-// any thread count.
+// Cells are half the level's largest reach wide; each particle scans the rows of cells of its half
+// stencil, each row cut to the x range its ball can reach (rows of a grid are contiguous in the
+// cell-ordered copy of positions, so a scan is a sweep through memory).
+//
+// Determinism: particles are scanned in index order, cells within a level in grid order and
+// particles within a cell in index order (a stable counting sort), so the list is a function of
+// the positions alone; threads take contiguous blocks of particles and their lists are
+// concatenated in block order: the same list for any thread count.
 #include "deflect/solver/neighbours.hpp"
 
 #include "deflect/solver/parallel.hpp"
@@ -30,14 +34,6 @@
 namespace deflect::solver {
 
 namespace {
-
-/// The 13 half-stencil directions among the 26 neighbours of a cell: those whose first non-zero
-/// component (z, then y, then x) is positive.
-constexpr std::array<std::array<int, 3>, 13> kHalfStencil = {{{1, 0, 0},
-                                                              {-1, 1, 0}, {0, 1, 0}, {1, 1, 0},
-                                                              {-1, -1, 1}, {0, -1, 1}, {1, -1, 1},
-                                                              {-1, 0, 1}, {0, 0, 1}, {1, 0, 1},
-                                                              {-1, 1, 1}, {0, 1, 1}, {1, 1, 1}}};
 
 /// floor(coordinate) as a cell index, clamped in floating point first (no overflow on a far point).
 inline int clamp_cell(double coordinate, int lo, int hi) {
@@ -61,7 +57,11 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, dou
     level_of_[i] = static_cast<std::uint8_t>(level);
     levels = std::max(levels, level + 1);
   }
-  levels_.assign(static_cast<std::size_t>(levels), Level{});
+  levels_.resize(static_cast<std::size_t>(levels));
+  for (auto& grid : levels_) {
+    grid.count = 0;
+    grid.reach_max = 0.0;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     Level& grid = levels_[level_of_[i]];
     grid.lower = grid.count == 0 ? x[i] : grid.lower.cwiseMin(x[i]);
@@ -69,13 +69,19 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, dou
     grid.reach_max = std::max(grid.reach_max, kernel_extent * h[i]);
     ++grid.count;
   }
-  for (std::size_t l = 0; l < levels_.size(); ++l) {
-    Level& grid = levels_[l];
-    grid.cell = std::max(r_min * std::ldexp(1.0, static_cast<int>(l)), grid.reach_max);
-    if (grid.count == 0) continue;
+  for (auto& grid : levels_) {
+    // Cells of half the level's largest reach: the stencil then reaches two cells each way and
+    // scans ~(2.5 R)^3 / 2 of volume per particle instead of (3 R)^3 / 2 with cells of R (LAMMPS
+    // bins at half the cut-off for the same reason).
+    grid.cell = 0.5 * grid.reach_max;
+    if (grid.count == 0) {
+      grid.cell_start.assign(1, 0);
+      grid.span = 1;
+      continue;
+    }
     // A sparse level spread wide (a few coarse particles around a fine core) would need a huge grid;
-    // coarser cells than the reach are still correct (the stencil is then a superset), so the cell
-    // grows until the grid has at most ~8 cells per particle.
+    // coarser cells are still correct (the stencil shrinks to fewer cells), so the cell grows until
+    // the grid has at most ~8 cells per particle.
     for (;;) {
       std::size_t cells = 1;
       for (int a = 0; a < 3; ++a) {
@@ -86,24 +92,34 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, dou
       grid.cell *= 1.5;
     }
     grid.inv_cell = 1.0 / grid.cell;
+    // Two particles of the level less than reach_max apart are at most `span` cells apart per axis.
+    grid.span = 1;
+    while (grid.span * grid.cell < grid.reach_max) ++grid.span;
     grid.cell_start.assign(static_cast<std::size_t>(grid.dims[0]) * grid.dims[1] * grid.dims[2] + 1, 0);
   }
   // Stable counting sort of every particle into its level's cells.
   cell_of_.resize(n);
+  slot_of_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     Level& grid = levels_[level_of_[i]];
     const auto c = grid.coordinates(x[i]);
-    cell_of_[i] = grid.index(c[0], c[1], c[2]);
+    cell_of_[i] = static_cast<std::uint32_t>(grid.index(c[0], c[1], c[2]));
     ++grid.cell_start[cell_of_[i] + 1];
   }
   for (auto& grid : levels_) {
     for (std::size_t c = 1; c < grid.cell_start.size(); ++c) grid.cell_start[c] += grid.cell_start[c - 1];
     grid.members.resize(grid.count);
-    grid.fill = grid.cell_start;
+    grid.member_x.resize(grid.count);
+    grid.member_reach.resize(grid.count);
+    grid.fill.assign(grid.cell_start.begin(), grid.cell_start.end());
   }
   for (std::size_t i = 0; i < n; ++i) {
     Level& grid = levels_[level_of_[i]];
-    grid.members[grid.fill[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+    const std::uint32_t slot = grid.fill[cell_of_[i]]++;
+    slot_of_[i] = slot;
+    grid.members[slot] = static_cast<std::uint32_t>(i);
+    grid.member_x[slot] = x[i];
+    grid.member_reach[slot] = kernel_extent * h[i];
   }
 }
 
@@ -118,29 +134,20 @@ std::array<int, 3> CellPairSearch::Level::coordinates(const Vec3& p) const {
 void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
                           double kernel_extent, PairList& pairs) {
   bin(x, h, kernel_extent);
-  // Work items: the cells of every level, in level order; each item records the pairs its
-  // particles own. Threads take contiguous blocks of items.
-  std::size_t items = 0;
-  for (const auto& grid : levels_) items += grid.cell_start.empty() ? 0 : grid.cell_start.size() - 1;
-  const int threads = std::max(1, std::min<int>(max_threads(), static_cast<int>(items / 64 + 1)));
+  // Particles are scanned in index order (the Morton order of the domain), so that consecutive
+  // pairs touch nearby particles; each thread takes a contiguous block of particles and the
+  // blocks' lists are concatenated in order.
+  const std::size_t n = x.size();
+  const int threads = threads_for(n, 2048);
   per_thread_.resize(static_cast<std::size_t>(threads));
-
+  partners_.resize(static_cast<std::size_t>(threads));
   parallel_region(threads, [&](int t) {
     PairList& out = per_thread_[static_cast<std::size_t>(t)];
     out.first.clear();
     out.second.clear();
-    const std::size_t begin = items * static_cast<std::size_t>(t) / threads;
-    const std::size_t end = items * static_cast<std::size_t>(t + 1) / threads;
-    std::size_t offset = 0;
-    for (std::size_t l = 0; l < levels_.size(); ++l) {
-      const Level& grid = levels_[l];
-      const std::size_t cells = grid.cell_start.empty() ? 0 : grid.cell_start.size() - 1;
-      const std::size_t lo = std::max(begin, offset), hi = std::min(end, offset + cells);
-      for (std::size_t item = lo; item < hi; ++item) {
-        scan_cell(static_cast<int>(l), item - offset, x, h, n_owned, kernel_extent, out);
-      }
-      offset += cells;
-    }
+    const Block block = block_of(n, t, threads);
+    for (std::size_t i = block.begin; i < block.end; ++i)
+      scan_particle(static_cast<std::uint32_t>(i), n_owned, out, partners_[static_cast<std::size_t>(t)]);
   });
   std::size_t total = 0;
   for (const auto& part : per_thread_) total += part.size();
@@ -154,69 +161,109 @@ void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, st
   }
 }
 
-void CellPairSearch::scan_cell(int level, std::size_t cell, std::span<const Vec3> x, std::span<const double> h,
-                               std::size_t n_owned, double kernel_extent, PairList& out) const {
+void CellPairSearch::scan_particle(std::uint32_t i, std::size_t n_owned, PairList& out,
+                                   std::vector<std::uint32_t>& partners) const {
+  const int level = level_of_[i];
   const Level& grid = levels_[static_cast<std::size_t>(level)];
-  const std::uint32_t begin = grid.cell_start[cell], end = grid.cell_start[cell + 1];
-  if (begin == end) return;
+  const std::uint32_t a = slot_of_[i];
+  const std::size_t cell = cell_of_[i];
+  const Vec3 xi = grid.member_x[a];
+  const double reach_i = grid.member_reach[a];
+  const bool i_ghost = i >= n_owned;
+  const Vec3* px = grid.member_x.data();
+  const double* preach = grid.member_reach.data();
+  const std::uint32_t* members = grid.members.data();
+  // Partners are written without a branch (every candidate is stored, the count advances only for
+  // a true partner): whether a candidate is inside is a coin toss the branch predictor loses.
+  std::size_t found = 0;
+  auto room_for = [&](std::size_t candidates) {
+    if (partners.size() < found + candidates) partners.resize(2 * (found + candidates) + 64);
+  };
+  auto same_level = [&](std::uint32_t b_begin, std::uint32_t b_end) {
+    room_for(b_end - b_begin);
+    std::uint32_t* slot = partners.data();
+    for (std::uint32_t b = b_begin; b < b_end; ++b) {
+      const std::uint32_t j = members[b];
+      const double reach = std::max(reach_i, preach[b]);
+      const bool inside = (xi - px[b]).squaredNorm() < reach * reach;
+      slot[found] = j;
+      found += inside & !(i_ghost & (j >= n_owned));
+    }
+  };
+  // Same cell, later particles.
+  same_level(a + 1, grid.cell_start[cell + 1]);
+  // Forward cells of the same level: the rows along x of the half space (dz > 0, or dz = 0 and
+  // dy > 0, or the cell's own row beyond it), each cut to the x range a partner within the level's
+  // largest reach can occupy.
   const int cx = static_cast<int>(cell % static_cast<std::size_t>(grid.dims[0]));
   const int cy = static_cast<int>((cell / static_cast<std::size_t>(grid.dims[0])) % static_cast<std::size_t>(grid.dims[1]));
   const int cz = static_cast<int>(cell / (static_cast<std::size_t>(grid.dims[0]) * grid.dims[1]));
-  auto record = [&](std::uint32_t i, std::uint32_t j) {
-    out.first.push_back(i);
-    out.second.push_back(j);
-  };
-  for (std::uint32_t a = begin; a < end; ++a) {
-    const std::uint32_t i = grid.members[a];
-    const bool i_ghost = i >= n_owned;
-    const double reach_i = kernel_extent * h[i];
-    // Same cell, later particles.
-    for (std::uint32_t b = a + 1; b < end; ++b) {
-      const std::uint32_t j = grid.members[b];
-      if (i_ghost && j >= n_owned) continue;
-      const double reach = std::max(reach_i, kernel_extent * h[j]);
-      if ((x[i] - x[j]).squaredNorm() < reach * reach) record(i, j);
-    }
-    // Forward neighbour cells of the same level.
-    auto scan_neighbour = [&](int dx, int dy, int dz) {
-      const int nx = cx + dx, ny = cy + dy, nz = cz + dz;
-      if (nx < 0 || ny < 0 || nz < 0 || nx >= grid.dims[0] || ny >= grid.dims[1] || nz >= grid.dims[2]) return;
-      const std::size_t other = grid.index(nx, ny, nz);
-      for (std::uint32_t b = grid.cell_start[other]; b < grid.cell_start[other + 1]; ++b) {
-        const std::uint32_t j = grid.members[b];
-        if (i_ghost && j >= n_owned) continue;
-        const double reach = std::max(reach_i, kernel_extent * h[j]);
-        if ((x[i] - x[j]).squaredNorm() < reach * reach) record(i, j);
-      }
-    };
-    for (const auto& d : kHalfStencil) scan_neighbour(d[0], d[1], d[2]);
-    // Lower levels: i has the larger reach, so it owns these pairs; scan the box [x_i - R_i, x_i + R_i].
-    const double reach2 = reach_i * reach_i;
-    for (int l = 0; l < level; ++l) {
-      const Level& fine = levels_[static_cast<std::size_t>(l)];
-      if (fine.count == 0) continue;
-      std::array<int, 3> lo{}, hi{};
-      bool outside = false;
-      for (int ax = 0; ax < 3; ++ax) {
-        lo[ax] = clamp_cell((x[i][ax] - reach_i - fine.lower[ax]) * fine.inv_cell, -1, fine.dims[ax]);
-        hi[ax] = clamp_cell((x[i][ax] + reach_i - fine.lower[ax]) * fine.inv_cell, -1, fine.dims[ax]);
-        if (hi[ax] < 0 || lo[ax] >= fine.dims[ax]) outside = true;
-        lo[ax] = std::max(lo[ax], 0);
-        hi[ax] = std::min(hi[ax], fine.dims[ax] - 1);
-      }
-      if (outside) continue;
-      for (int z = lo[2]; z <= hi[2]; ++z)
-        for (int y = lo[1]; y <= hi[1]; ++y)
-          for (int xx = lo[0]; xx <= hi[0]; ++xx) {
-            const std::size_t other = fine.index(xx, y, z);
-            for (std::uint32_t b = fine.cell_start[other]; b < fine.cell_start[other + 1]; ++b) {
-              const std::uint32_t j = fine.members[b];
-              if (i_ghost && j >= n_owned) continue;
-              if ((x[i] - x[j]).squaredNorm() < reach2) record(i, j);
-            }
-          }
+  const int span = grid.span;
+  // In cell units: f = the particle's offset inside its cell in [0, 1), the gap to a cell d rows
+  // away is d - f ahead, |d| - 1 + f behind. A hair above the reach, so that the rounding of cell
+  // bounds never drops a partner.
+  const double prune = grid.reach_max * grid.inv_cell * (1.0 + 1e-9);
+  const double prune2 = prune * prune;
+  const double fx = (xi[0] - grid.lower[0]) * grid.inv_cell - cx;
+  const double fy = (xi[1] - grid.lower[1]) * grid.inv_cell - cy;
+  const double fz = (xi[2] - grid.lower[2]) * grid.inv_cell - cz;
+  auto gap = [](int d, double f) { return d > 0 ? d - f : (d < 0 ? -d - 1 + f : 0.0); };
+  const int shift = span + 2;  // makes the truncated values below positive: int() is then floor()
+  for (int dz = 0; dz <= span; ++dz) {
+    const int nz = cz + dz;
+    if (nz >= grid.dims[2]) break;
+    const double gz = gap(dz, fz);
+    for (int dy = dz == 0 ? 0 : -span; dy <= span; ++dy) {
+      const int ny = cy + dy;
+      if (ny < 0) continue;
+      if (ny >= grid.dims[1]) break;
+      const double gy = gap(dy, fy);
+      const double gyz2 = gy * gy + gz * gz;
+      if (gyz2 >= prune2) continue;
+      const double half_width = std::sqrt(prune2 - gyz2);
+      int x_lo = cx + static_cast<int>(fx - half_width + shift) - shift;
+      int x_hi = cx + static_cast<int>(fx + half_width + shift) - shift;
+      x_lo = std::max({x_lo, cx - span, 0});
+      x_hi = std::min({x_hi, cx + span, grid.dims[0] - 1});
+      if (dz == 0 && dy == 0) x_lo = std::max(x_lo, cx + 1);
+      if (x_lo > x_hi) continue;
+      same_level(grid.cell_start[grid.index(x_lo, ny, nz)], grid.cell_start[grid.index(x_hi, ny, nz) + 1]);
     }
   }
+  // Lower levels: i has the larger reach, so it owns these pairs; scan the rows of the lower grid
+  // that meet the ball of radius R_i.
+  const double reach2 = reach_i * reach_i;
+  for (int l = 0; l < level; ++l) {
+    const Level& fine = levels_[static_cast<std::size_t>(l)];
+    if (fine.count == 0) continue;
+    std::array<int, 3> lo{}, hi{};
+    bool outside = false;
+    for (int ax = 0; ax < 3; ++ax) {
+      lo[ax] = clamp_cell((xi[ax] - reach_i - fine.lower[ax]) * fine.inv_cell, -1, fine.dims[ax]);
+      hi[ax] = clamp_cell((xi[ax] + reach_i - fine.lower[ax]) * fine.inv_cell, -1, fine.dims[ax]);
+      if (hi[ax] < 0 || lo[ax] >= fine.dims[ax]) outside = true;
+      lo[ax] = std::max(lo[ax], 0);
+      hi[ax] = std::min(hi[ax], fine.dims[ax] - 1);
+    }
+    if (outside) continue;
+    const Vec3* fx = fine.member_x.data();
+    const std::uint32_t* fine_members = fine.members.data();
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y) {
+        // One row of cells is one contiguous run of members.
+        const std::uint32_t row_begin = fine.cell_start[fine.index(lo[0], y, z)];
+        const std::uint32_t row_end = fine.cell_start[fine.index(hi[0], y, z) + 1];
+        room_for(row_end - row_begin);
+        std::uint32_t* slot = partners.data();
+        for (std::uint32_t b = row_begin; b < row_end; ++b) {
+          const std::uint32_t j = fine_members[b];
+          slot[found] = j;
+          found += ((xi - fx[b]).squaredNorm() < reach2) & !(i_ghost & (j >= n_owned));
+        }
+      }
+  }
+  out.first.insert(out.first.end(), found, i);
+  out.second.insert(out.second.end(), partners.begin(), partners.begin() + static_cast<std::ptrdiff_t>(found));
 }
 
 void find_pairs(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
@@ -257,19 +304,25 @@ std::size_t select_interacting_pairs(std::span<const Vec3> positions, std::span<
   links.assign(static_cast<std::size_t>(threads), 0);
   parallel_region(threads, [&](int t) {
     PairList& out = parts[static_cast<std::size_t>(t)];
-    out.first.clear();
-    out.second.clear();
     const std::size_t begin = total * static_cast<std::size_t>(t) / threads;
     const std::size_t end = total * static_cast<std::size_t>(t + 1) / threads;
-    std::size_t owned_links = 0;
+    out.first.resize(end - begin);
+    out.second.resize(end - begin);
+    std::uint32_t* first = out.first.data();
+    std::uint32_t* second = out.second.data();
+    std::size_t kept = 0, owned_links = 0;
+    // Without a branch: the pair is always written, the count advances when it is inside.
     for (std::size_t k = begin; k < end; ++k) {
       const std::uint32_t i = listed.first[k], j = listed.second[k];
       const double reach = kernel_extent * std::max(smoothing_lengths[i], smoothing_lengths[j]);
-      if ((positions[i] - positions[j]).squaredNorm() >= reach * reach) continue;
-      out.first.push_back(i);
-      out.second.push_back(j);
-      owned_links += (i < n_owned) + (j < n_owned);
+      const bool inside = (positions[i] - positions[j]).squaredNorm() < reach * reach;
+      first[kept] = i;
+      second[kept] = j;
+      kept += inside;
+      owned_links += inside * ((i < n_owned) + (j < n_owned));
     }
+    out.first.resize(kept);
+    out.second.resize(kept);
     links[static_cast<std::size_t>(t)] = owned_links;
   });
   std::size_t size = 0, owned_links = 0;

@@ -87,19 +87,11 @@ void Simulation::prepare_pairs(bool rebuild) {
     domain_.refresh_ghosts(store_);
   }
   statistics_.listed_pairs = listed_pairs_.size();
-  const std::size_t n = store_.n_owned();
-  if (numerics_.neighbour_skin <= 0.0) {
-    // Without a skin the list is the true support already (found with the same test), and it
-    // is rebuilt at the next evaluation: hand it over as it is.
-    std::swap(pairs_, listed_pairs_);
-    std::size_t ghost_ends = 0;
-    for (std::size_t k = 0; k < pairs_.size(); ++k) ghost_ends += (pairs_.first[k] >= n) + (pairs_.second[k] >= n);
-    statistics_.owned_neighbour_links = 2 * pairs_.size() - ghost_ends;
-  } else {
-    statistics_.owned_neighbour_links = select_interacting_pairs(
-        store_.get<field::Position>(), store_.get<field::SmoothingLength>(), n, kernel_.extent(), listed_pairs_, pairs_);
-  }
-  statistics_.pairs = pairs_.size();
+}
+
+void Simulation::record_pair_counts(const PairCounts& counts) {
+  statistics_.pairs = counts.pairs;
+  statistics_.owned_neighbour_links = counts.owned_links;
 }
 
 void Simulation::build_pairs() {
@@ -129,7 +121,7 @@ void Simulation::compute_derivatives() {
   }
   if (numerics_.density == DensityMode::summation) {
     prepare_pairs(rebuild);
-    sum_density(store_, pairs_, kernel_);
+    record_pair_counts(sum_density(store_, listed_pairs_, kernel_));
     update_material_state(Stage::predicted);
     if (has_solids_) {
       domain_.update_ghosts<field::Density, field::Pressure, field::SoundSpeed, field::DeviatoricStress,
@@ -142,15 +134,15 @@ void Simulation::compute_derivatives() {
     prepare_pairs(rebuild);
   }
   if (has_solids_) {
-    solid::solid_derivatives(store_, pairs_, kernel_, numerics_);
+    record_pair_counts(solid::solid_derivatives(store_, listed_pairs_, kernel_, numerics_));
     solid_rates();
   } else {
     if (numerics_.viscosity.reconstruction) {
       // The limiter compares both particles' slopes, so ghosts need their owners' gradients.
-      velocity_gradients(store_, pairs_, kernel_);
+      velocity_gradients(store_, listed_pairs_, kernel_);
       domain_.update_ghosts<field::VelocityGradient>(store_);
     }
-    hydro_derivatives(store_, pairs_, kernel_, numerics_.viscosity);
+    record_pair_counts(hydro_derivatives(store_, listed_pairs_, kernel_, numerics_.viscosity));
   }
   statistics_.ghosts = store_.n_ghost();
   statistics_.derivative_evaluations = 1;

@@ -34,7 +34,10 @@ std::vector<std::string> deflect_args(std::vector<std::string> tail) {
 TEST_CASE("an in-process campaign finds runs in the target window and stops hopeless ones early", "[campaign]") {
   TempDir dir("campaign");
   auto doc = deflect::test::model_campaign_document(DEFLECT_MODEL_SOLVER);
-  doc["model"]["seconds_per_row"] = 0.002;
+  // 6 ms of wall time per history row of 0.02 s simulated (0.3 s per 1-s run): slow enough that a
+  // monitor pass (fits of every running history, ~10-30 ms on a slow core) lands its verdict within
+  // a few rows; at 2 ms per row the stop times measured the machine's speed, not the rule.
+  doc["model"]["seconds_per_row"] = 0.006;
   deflect::test::write_json(dir / "campaign.json", doc);
   const auto db = dir / "c.sqlite";
   create_campaign((dir / "campaign.json").string(), db.string());

@@ -119,6 +119,25 @@ TEST_CASE("local jobs run to the end within the core budget and are reaped", "[l
   CHECK_THROWS_WITH(bad->submit(make_run(dir, "c", 0.0)), Catch::Contains("No such file"));
 }
 
+TEST_CASE("local jobs with threads take ranks x threads cores and run with OMP_NUM_THREADS", "[launch]") {
+  TempDir dir("launch_threads");
+  auto config = local_config(4);
+  config.threads_per_rank = 2;
+  auto launcher = make_local_launcher(config);
+  CHECK(launcher->can_submit(2));       // 2 ranks x 2 threads = the whole budget
+  const auto a = launcher->submit(make_run(dir, "a", 0.001));
+  CHECK(launcher->can_submit(1));       // 2 of 4 cores taken
+  CHECK_FALSE(launcher->can_submit(2)); // another 2 x 2 would exceed 4
+  const auto b = launcher->submit(make_run(dir, "b", 0.001));
+  CHECK_FALSE(launcher->can_submit(1));
+  CHECK(wait_for_end(*launcher, a).exit_code == 0);
+  CHECK(wait_for_end(*launcher, b).exit_code == 0);
+  // The job's environment carries the launcher's thread count, whatever the campaign's own was.
+  const auto environment = deflect::test::read_json(dir / "a" / "result.json");
+  INFO(environment.dump());
+  CHECK(environment.value("omp_num_threads", std::string()) == "2");
+}
+
 TEST_CASE("stop sends SIGTERM: the job checkpoints, writes result.json 'stopped' and exits 0", "[launch]") {
   TempDir dir("launch-stop");
   auto launcher = make_local_launcher(local_config(1));

@@ -74,6 +74,8 @@ TEST_CASE("slurm batch script carries the job's resources and the srun line", "[
   CHECK(contains(script, "#SBATCH --job-name=c1-s3_r12\n"));
   CHECK(contains(script, "#SBATCH --ntasks=4\n"));
   CHECK(contains(script, "#SBATCH --cpus-per-task=1\n"));
+  CHECK(contains(script, "\nexport OMP_NUM_THREADS=1\n"));  // threads per rank = cpus per task
+  CHECK(script.find("export OMP_NUM_THREADS") < script.find("\nsrun "));
   CHECK(contains(script, "#SBATCH --chdir=/scratch/c1/run12\n"));
   CHECK(contains(script, "#SBATCH --output=/scratch/c1/run12/slurm-a2-%j.log\n"));
   CHECK(contains(script, "#SBATCH --no-requeue\n"));

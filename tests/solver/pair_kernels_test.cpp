@@ -98,7 +98,7 @@ TEST_CASE("solid pair: stress force (S/rho^2 - P/rho^2) grad W, damage coupling 
   const double r = kR.norm(), r2 = kR.squaredNorm();
 
   // Receding pair (v_ij . r_ij = 1.8 > 0): no viscosity; compression: no damage coupling.
-  auto t = pair::solid_pair(i, j, kR, r2, r, kH, grad_w, viscosity, 0.0);
+  auto t = pair::solid_pair(i, j, kR, r2, r, kH, grad_w, viscosity);
   Eigen::Matrix3d sigma = as_matrix(i.S_over_rho2) + as_matrix(j.S_over_rho2);
   sigma.diagonal().array() -= i.P_over_rho2 + j.P_over_rho2;
   const Vec3 reference = sigma * grad_w;
@@ -112,7 +112,7 @@ TEST_CASE("solid pair: stress force (S/rho^2 - P/rho^2) grad W, damage coupling 
   i.damage = 0.6;
   i.P_over_rho2 = -P_i / (2000.0 * 2000.0);
   j.P_over_rho2 = -P_j / (2500.0 * 2500.0);
-  t = pair::solid_pair(i, j, kR, r2, r, kH, grad_w, viscosity, 0.0);
+  t = pair::solid_pair(i, j, kR, r2, r, kH, grad_w, viscosity);
   Eigen::Matrix3d damaged = 0.4 * (as_matrix(i.S_over_rho2) + as_matrix(j.S_over_rho2));
   damaged.diagonal().array() -= i.P_over_rho2 + j.P_over_rho2;
   const Vec3 damaged_reference = damaged * grad_w;
@@ -120,7 +120,7 @@ TEST_CASE("solid pair: stress force (S/rho^2 - P/rho^2) grad W, damage coupling 
   // The same pair in compression keeps its full deviatoric stress.
   i.P_over_rho2 = P_i / (2000.0 * 2000.0);
   j.P_over_rho2 = P_j / (2500.0 * 2500.0);
-  t = pair::solid_pair(i, j, kR, r2, r, kH, grad_w, viscosity, 0.0);
+  t = pair::solid_pair(i, j, kR, r2, r, kH, grad_w, viscosity);
   CHECK((t.force_per_mass2 - reference).norm() < 1e-13 * reference.norm());
 }
 

@@ -1,4 +1,5 @@
 // deflect::solver::solve — one run from its spec to result.json (ARCHITECTURE.md §3, docs/run-contract.md).
+#include "deflect/solver/parallel.hpp"
 #include "deflect/solver/run.hpp"
 
 #include "deflect/solver/checkpoint.hpp"
@@ -286,6 +287,7 @@ SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
       {"wall_time_s", wall_time()},
       {"particles", particles >= 0 ? nlohmann::json(particles) : nlohmann::json(nullptr)},
       {"ranks", size},
+      {"threads", max_threads()},
       {"steps", simulation.step_count()},
       {"restarts", loop.restarts},
       {"problem", problem->name()},

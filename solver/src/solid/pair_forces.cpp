@@ -59,8 +59,8 @@ struct SolidSum {
 constexpr double kSolidGradientMinDeterminant = 0.1;
 
 template <bool Correct, class W>
-void solid_sweep(ParticleStore& store, const PairList& pairs, const std::vector<pair::SolidSide>& sides,
-                 const NumericsConfig& numerics, W) {
+PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::vector<pair::SolidSide>& sides,
+                       const std::vector<SymTensor>& artificial, const NumericsConfig& numerics, W) {
   const std::size_t n = store.n_owned();
   const auto& x = store.get<field::Position>();
   const auto& h = store.get<field::SmoothingLength>();
@@ -79,31 +79,36 @@ void solid_sweep(ParticleStore& store, const PairList& pairs, const std::vector<
   // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
   static thread_local PairAccumulators<Sum> sums_storage;
   auto& sums = sums_storage;
-  for_each_pair<Cutoff::symmetric>(pairs, x, h, n, W::extent, sums, [&](const PairGeometry& g, Sum* acc_i, Sum* acc_j) {
+  const PairCounts counts = for_each_pair<Cutoff::symmetric>(
+      pairs, x, h, n, W::extent, sums, [&](const PairGeometry& g, Sum* acc_i, Sum* acc_j) __attribute__((always_inline)) {
     const pair::SolidSide& si = sides[g.i];
     const pair::SolidSide& sj = sides[g.j];
     const Vec3 grad_w = g.r_ij * W::gradient_factor(g.r, g.h_ij);  // grad_i W_ij
     double weight = 0.0;
+    const SymTensor* R_i = nullptr;
+    const SymTensor* R_j = nullptr;
     if (use_artificial_stress) {
       const double dp = g.h_ij / numerics.nodes_per_h;  // the particle spacing h refers to
       weight = std::pow(W::value(g.r, g.h_ij) / W::value(dp, g.h_ij), as.exponent);
+      R_i = &artificial[g.i];
+      R_j = &artificial[g.j];
     }
-    const pair::SolidPairTerms t = pair::solid_pair(si, sj, g.r_ij, g.r2, g.r, g.h_ij, grad_w, visc, weight);
+    const pair::SolidPairTerms t = pair::solid_pair(si, sj, g.r_ij, g.r2, g.r, g.h_ij, grad_w, visc, R_i, R_j, weight);
     if (acc_i) {
       acc_i->a += sj.m * t.force_per_mass2;
       acc_i->du -= sj.m * t.energy_i;
       acc_i->drho += sj.m * t.work;
       acc_i->mu_max = std::max(acc_i->mu_max, -t.mu);
-      acc_i->gradient.noalias() -= (sj.volume * t.v_ij) * grad_w.transpose();
-      if constexpr (Correct) acc_i->correction.noalias() -= (sj.volume * g.r_ij) * grad_w.transpose();
+      pair::subtract_outer(acc_i->gradient, sj.volume, t.v_ij, grad_w);
+      if constexpr (Correct) pair::subtract_outer(acc_i->correction, sj.volume, g.r_ij, grad_w);
     }
     if (acc_j) {
       acc_j->a -= si.m * t.force_per_mass2;
       acc_j->du -= si.m * t.energy_j;
       acc_j->drho += si.m * t.work;
       acc_j->mu_max = std::max(acc_j->mu_max, -t.mu);
-      acc_j->gradient.noalias() -= (si.volume * t.v_ij) * grad_w.transpose();
-      if constexpr (Correct) acc_j->correction.noalias() -= (si.volume * g.r_ij) * grad_w.transpose();
+      pair::subtract_outer(acc_j->gradient, si.volume, t.v_ij, grad_w);
+      if constexpr (Correct) pair::subtract_outer(acc_j->correction, si.volume, g.r_ij, grad_w);
     }
   });
   parallel_for(n, [&](std::size_t i) {
@@ -120,11 +125,12 @@ void solid_sweep(ParticleStore& store, const PairList& pairs, const std::vector<
       grad_v[i] = s.gradient;
     }
   });
+  return counts;
 }
 
 }  // namespace
 
-void solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel, const NumericsConfig& numerics) {
+PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel, const NumericsConfig& numerics) {
   const std::size_t n_all = store.size();
   const auto& v = store.get<field::Velocity>();
   const auto& m = store.get<field::Mass>();
@@ -140,8 +146,11 @@ void solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel
   // per evaluation rather than once per pair.
   // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
   static thread_local std::vector<pair::SolidSide> sides_storage;
+  static thread_local std::vector<SymTensor> artificial_storage;
   auto& sides = sides_storage;
+  auto& artificial = artificial_storage;
   sides.resize(n_all);
+  artificial.resize(use_artificial_stress ? n_all : 0);
   parallel_for(n_all, [&](std::size_t i) {
     pair::SolidSide& s = sides[i];
     const double inv_rho2 = 1.0 / (rho[i] * rho[i]);
@@ -153,14 +162,11 @@ void solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel
     s.P_over_rho2 = P[i] * inv_rho2;
     for (int k = 0; k < 6; ++k) s.S_over_rho2[k] = S[i][k] * inv_rho2;
     s.damage = D[i];
-    s.artificial_stress = use_artificial_stress ? artificial_stress(S[i], P[i], rho[i], as.epsilon) : SymTensor{};
+    if (use_artificial_stress) artificial[i] = artificial_stress(S[i], P[i], rho[i], as.epsilon);
   });
-  with_kernel(kernel.type(), [&](auto W) {
-    if (numerics.correct_velocity_gradient) {
-      solid_sweep<true>(store, pairs, sides, numerics, W);
-    } else {
-      solid_sweep<false>(store, pairs, sides, numerics, W);
-    }
+  return with_kernel(kernel.type(), [&](auto W) {
+    return numerics.correct_velocity_gradient ? solid_sweep<true>(store, pairs, sides, artificial, numerics, W)
+                                              : solid_sweep<false>(store, pairs, sides, artificial, numerics, W);
   });
 }
 

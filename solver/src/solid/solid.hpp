@@ -28,6 +28,7 @@ using deflect::solver::von_mises;
 /// Reads position, velocity, mass, h, density, pressure, sound speed, deviatoric stress, damage
 /// (owned and ghosts); writes acceleration, energy rate, density rate, velocity divergence, max
 /// viscous signal and velocity gradient of owned particles.
-void solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel, const NumericsConfig& numerics);
+PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
+                             const NumericsConfig& numerics);
 
 }  // namespace deflect::solver::solid

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -125,6 +126,8 @@ int run_model_solver(const ModelSolveRequest& request, const std::function<bool(
                    {"wall_time_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()},
                    {"particles", 0},
                    {"ranks", 1},
+                   // What the launcher set for the job's threads (tests of the core budget read it).
+                   {"omp_num_threads", std::getenv("OMP_NUM_THREADS") ? std::getenv("OMP_NUM_THREADS") : ""},
                    {"steps", rows_done},
                    {"deflect_version", "model-solver (test double)"}};
     write_atomically(out / "result.json", result.dump(2));

@@ -3,6 +3,7 @@
 // writes; none of them knows about ranks or ghosts beyond the owned/ghost split of the store.
 #include "deflect/solver/kernel.hpp"
 #include "deflect/solver/neighbours.hpp"
+#include "deflect/solver/pair_loop.hpp"
 #include "deflect/solver/particles.hpp"
 
 #include <algorithm>
@@ -58,24 +59,31 @@ struct ViscousTerm {
   double pi = 0.0;
   double mu = 0.0;
 };
-inline ViscousTerm monaghan_gingold(const ViscosityParameters& viscosity, double vr, double r2, double h_ij,
-                                    double c_i, double c_j, double rho_i, double rho_j) {
-  if (vr >= 0.0) return {};
+// Evaluated for every pair and then selected, without a branch: whether a pair approaches is a
+// coin toss for the branch predictor, and a mispredicted branch costs more than the arithmetic.
+[[gnu::always_inline]] inline ViscousTerm monaghan_gingold(const ViscosityParameters& viscosity, double vr, double r2,
+                                                           double h_ij, double c_i, double c_j, double rho_i,
+                                                           double rho_j) {
   const double mu = h_ij * vr / (r2 + viscosity.epsilon * h_ij * h_ij);
   const double c_bar = 0.5 * (c_i + c_j);
   const double rho_bar = 0.5 * (rho_i + rho_j);
-  return {(-viscosity.linear * c_bar * mu + viscosity.quadratic * mu * mu) / rho_bar, mu};
+  const double pi = (-viscosity.linear * c_bar * mu + viscosity.quadratic * mu * mu) / rho_bar;
+  const bool approaching = vr < 0.0;
+  return {approaching ? pi : 0.0, approaching ? mu : 0.0};
 }
 
 /// Linearly corrected velocity gradient of owned particles, (grad v)_ab = dv_a/dx_b:
 ///   G_i = [sum_j V_j (v_j - v_i) (x) grad_i W_ij] [sum_j V_j (x_j - x_i) (x) grad_i W_ij]^-1, V_j = m_j/rho_j,
 /// exact for a linear velocity field (the uncorrected sum where the correction matrix is singular).
 /// Reads position, velocity, mass, h, density; writes VelocityGradient of owned particles.
-void velocity_gradients(ParticleStore& store, const PairList& pairs, const Kernel& kernel);
+PairCounts velocity_gradients(ParticleStore& store, const PairList& pairs, const Kernel& kernel);
 
 /// rho_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_i) for owned particles.
 /// Reads position, mass, smoothing length; writes density.
-void sum_density(ParticleStore& store, const PairList& pairs, const Kernel& kernel);
+PairCounts sum_density(ParticleStore& store, const PairList& pairs, const Kernel& kernel);
+
+// Every pair sweep takes the (skin-enlarged) pair list and returns what it counted of it
+// (pair_loop.hpp, PairCounts).
 
 /// Momentum, energy and continuity equations in the symmetric pairwise form with the symmetric
 /// kernel W(r, (h_i + h_j)/2): every pair contributes equal and opposite momentum, and the sum of
@@ -84,8 +92,8 @@ void sum_density(ParticleStore& store, const PairList& pairs, const Kernel& kern
 /// Reads position, velocity, mass, h, density, pressure, sound speed (and specific energy when
 /// viscosity.conductivity is on); writes acceleration, energy rate, density rate, velocity divergence,
 /// max viscous signal of owned particles.
-void hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
-                       const ViscosityParameters& viscosity);
+PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
+                             const ViscosityParameters& viscosity);
 
 /// h_i = nodes_per_h (m_i / rho_i)^(1/3), changed by at most `max_ratio` per call, kept in
 /// [h_min, h_max]. Reads mass, density; writes smoothing length of owned particles.

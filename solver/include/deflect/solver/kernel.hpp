@@ -32,12 +32,11 @@ struct CubicSpline {  // Monaghan & Lattanzio (1985) M4
     return 0.0;
   }
   static double shape_derivative_over_q(double q) {
-    if (q < 1.0) return -3.0 + 2.25 * q;
-    if (q < 2.0) {
-      const double t = 2.0 - q;
-      return -0.75 * t * t / q;
-    }
-    return 0.0;
+    // Both branches evaluated and one selected: q < 1 is unpredictable in a pair loop.
+    const double t = 2.0 - q;
+    const double inner = -3.0 + 2.25 * q;
+    const double outer = -0.75 * t * t / q;
+    return q < 1.0 ? inner : (q < 2.0 ? outer : 0.0);
   }
 };
 

@@ -41,24 +41,28 @@ class CellPairSearch {
     Vec3 lower = Vec3::Zero(), upper = Vec3::Zero();  // [m] bounding box of the level's particles
     double cell = 0.0, inv_cell = 0.0;                 // [m], [1/m]
     double reach_max = 0.0;                            // [m] largest extent*h on the level
+    int span = 1;                                      // cells a partner can be away, per axis
     std::array<int, 3> dims{1, 1, 1};
     std::size_t count = 0;
     std::vector<std::uint32_t> cell_start;  // CSR offsets into members, one per cell + 1
     std::vector<std::uint32_t> fill;        // scratch of the counting sort
     std::vector<std::uint32_t> members;     // particle indices, by cell, ascending within a cell
+    std::vector<Vec3> member_x;             // [m] their positions, in the same order (contiguous scans)
+    std::vector<double> member_reach;       // [m] their extent * h
     std::array<int, 3> coordinates(const Vec3& p) const;
     std::size_t index(int x, int y, int z) const {
       return (static_cast<std::size_t>(z) * dims[1] + static_cast<std::size_t>(y)) * dims[0] + static_cast<std::size_t>(x);
     }
   };
   void bin(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, double kernel_extent);
-  void scan_cell(int level, std::size_t cell, std::span<const Vec3> positions, std::span<const double> smoothing_lengths,
-                 std::size_t n_owned, double kernel_extent, PairList& out) const;
+  void scan_particle(std::uint32_t i, std::size_t n_owned, PairList& out, std::vector<std::uint32_t>& partners) const;
 
   std::vector<Level> levels_;
   std::vector<std::uint8_t> level_of_;
-  std::vector<std::uint32_t> cell_of_;
+  std::vector<std::uint32_t> cell_of_;  // cell index within the particle's level
+  std::vector<std::uint32_t> slot_of_;  // position in its level's cell-ordered members
   std::vector<PairList> per_thread_;
+  std::vector<std::vector<std::uint32_t>> partners_;  // per thread: one particle's candidates
 };
 
 /// One-shot CellPairSearch. `n_owned` separates owned particles from ghosts; `kernel_extent` is

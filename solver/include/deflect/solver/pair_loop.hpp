@@ -30,6 +30,14 @@ struct PairGeometry {
   double h_ij = 0.0;         // [m] (h_i + h_j) / 2, the symmetric kernel's h
 };
 
+/// What a sweep saw of the list: the pairs inside some member's kernel support
+/// (r < extent max(h_i, h_j)) and the sum over owned particles of their neighbour counts. Every
+/// sweep over the same list at the same positions counts the same, whatever its own cut-off.
+struct PairCounts {
+  std::size_t pairs = 0;
+  std::size_t owned_links = 0;
+};
+
 /// Which pairs a sweep visits.
 enum class Cutoff {
   symmetric,  // r < extent * (h_i + h_j)/2: the support of W(r, h_ij) (force and gradient sweeps)
@@ -63,9 +71,11 @@ class PairAccumulators {
 
 /// Visits every listed pair inside the cut-off: fn(geometry, acc_i, acc_j) with acc_i (acc_j)
 /// the accumulator of i (j) if that particle is owned, else nullptr. Afterwards acc[i] holds each
-/// owned particle's merged sum. `extent` is the kernel support in units of h.
+/// owned particle's merged sum. `extent` is the kernel support in units of h. The list may be a
+/// skin-enlarged (Verlet) list: pairs beyond the support are skipped here, at the cost of one
+/// distance, rather than copied out by a separate filtering pass.
 template <Cutoff cutoff, class Acc, class PairFn>
-void for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
+PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
                    double extent, PairAccumulators<Acc>& acc, PairFn&& fn) {
   const std::size_t count = pairs.size();
   const int threads = threads_for(count, 8192);
@@ -73,27 +83,35 @@ void for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::span<con
   const double extent2 = extent * extent;
   const std::uint32_t* first = pairs.first.data();
   const std::uint32_t* second = pairs.second.data();
+  std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
   parallel_region(threads, [&](int t) {
     std::vector<Acc>& mine = acc.buffer(t);
     mine.assign(n_owned, Acc{});
     Acc* out = mine.data();
     const Block block = block_of(count, t, threads);
     PairGeometry g;
+    PairCounts seen;
     for (std::size_t k = block.begin; k < block.end; ++k) {
       g.i = first[k];
       g.j = second[k];
       g.r_ij = x[g.i] - x[g.j];
       g.r2 = g.r_ij.squaredNorm();
-      g.h_ij = 0.5 * (h[g.i] + h[g.j]);
+      const double h_i = h[g.i], h_j = h[g.j];
+      const double h_max = h_i > h_j ? h_i : h_j;
+      const double reach = extent * h_max;
+      if (g.r2 >= reach * reach) continue;  // outside both supports (the list's skin)
+      Acc* acc_i = g.i < n_owned ? out + g.i : nullptr;
+      Acc* acc_j = g.j < n_owned ? out + g.j : nullptr;
+      ++seen.pairs;
+      seen.owned_links += (acc_i != nullptr) + (acc_j != nullptr);
+      g.h_ij = 0.5 * (h_i + h_j);
       if constexpr (cutoff == Cutoff::symmetric) {
         if (g.r2 >= extent2 * g.h_ij * g.h_ij) continue;
-      } else {
-        const double h_max = h[g.i] > h[g.j] ? h[g.i] : h[g.j];
-        if (g.r2 >= extent2 * h_max * h_max) continue;
       }
       g.r = std::sqrt(g.r2);
-      fn(g, g.i < n_owned ? out + g.i : nullptr, g.j < n_owned ? out + g.j : nullptr);
+      fn(g, acc_i, acc_j);
     }
+    counts[static_cast<std::size_t>(t)] = seen;
   });
   if (threads > 1) {
     // Merge per particle in thread order: deterministic at a fixed thread count.
@@ -102,6 +120,12 @@ void for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::span<con
       for (int t = 1; t < threads; ++t) total.merge(acc.buffer(t)[i]);
     });
   }
+  PairCounts total;
+  for (const auto& c : counts) {
+    total.pairs += c.pairs;
+    total.owned_links += c.owned_links;
+  }
+  return total;
 }
 
 }  // namespace deflect::solver

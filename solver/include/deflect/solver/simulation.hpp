@@ -97,6 +97,7 @@ class Simulation {
   /// ghosts of the kept halo.
   void prepare_pairs(bool rebuild);
   void build_pairs();
+  void record_pair_counts(const PairCounts& counts);
   double pair_reach() const { return kernel_.extent() * (1.0 + numerics_.neighbour_skin); }
   void group_by_material();
   void evaluate_eos();
@@ -121,8 +122,7 @@ class Simulation {
   std::vector<double> matrix_density_;  // scratch of the EOS stage: alpha rho of porous particles
   ParticleStore store_;
   CellPairSearch pair_search_;  // keeps its bins and buffers between rebuilds
-  PairList listed_pairs_;  // skin-enlarged, kept between rebuilds
-  PairList pairs_;         // the listed pairs inside the true support, this evaluation
+  PairList listed_pairs_;  // skin-enlarged, kept between rebuilds; the sweeps skip pairs beyond the support
   SkinReference pair_reference_;     // positions and h the pair list was built from
   bool pair_rebuild_requested_ = true;
   bool rebalance_due_ = false;

@@ -30,7 +30,8 @@ struct GasPairTerms {
   double mu = 0.0;                      // mu_ij <= 0 (viscous signal)
 };
 
-inline GasPairTerms gas_pair(const GasSide& a, const GasSide& b, const Vec3& r_ij, double r2, double r, double h_ij,
+/// Forced inline: called once per pair in the hottest loop of the gas sweep.
+[[gnu::always_inline]] inline GasPairTerms gas_pair(const GasSide& a, const GasSide& b, const Vec3& r_ij, double r2, double r, double h_ij,
                              const Vec3& grad_w, const ViscosityParameters& viscosity) {
   const Vec3 v_ij = a.v - b.v;
   const double vr = v_ij.dot(r_ij);

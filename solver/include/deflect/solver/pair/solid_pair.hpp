@@ -30,7 +30,6 @@ struct SolidSide {
   double P_over_rho2 = 0.0;      // P / rho^2
   SymTensor S_over_rho2{};       // S / rho^2
   double damage = 0.0;           // D in [0, 1]
-  SymTensor artificial_stress{}; // R (Gray, Monaghan & Swift 2001), zero when off
 };
 
 struct SolidPairTerms {
@@ -42,10 +41,15 @@ struct SolidPairTerms {
   double mu = 0.0;                      // mu_ij <= 0
 };
 
-/// `artificial_weight` = (W(r, h_ij) / W(dp, h_ij))^n, or 0 without artificial stress.
-inline SolidPairTerms solid_pair(const SolidSide& a, const SolidSide& b, const Vec3& r_ij, double r2, double r,
-                                 double h_ij, const Vec3& grad_w, const ViscosityParameters& viscosity,
-                                 double artificial_weight) {
+/// Artificial stress (Gray, Monaghan & Swift 2001): R_i and R_j with `artificial_weight` =
+/// (W(r, h_ij) / W(dp, h_ij))^n; nullptr when off. Forced inline: called once per pair in the
+/// hottest loop, where the compiler's size heuristic declines.
+[[gnu::always_inline]] inline SolidPairTerms solid_pair(const SolidSide& a, const SolidSide& b, const Vec3& r_ij,
+                                                        double r2, double r, double h_ij, const Vec3& grad_w,
+                                                        const ViscosityParameters& viscosity,
+                                                        const SymTensor* artificial_i = nullptr,
+                                                        const SymTensor* artificial_j = nullptr,
+                                                        double artificial_weight = 0.0) {
   SolidPairTerms t;
   t.v_ij = a.v - b.v;
   const double vr = t.v_ij.dot(r_ij);
@@ -66,8 +70,8 @@ inline SolidPairTerms solid_pair(const SolidSide& a, const SolidSide& b, const V
   const Vec3 A_i = coupling * symmetric_times(a.S_over_rho2, grad_w) - a.P_over_rho2 * grad_w;
   const Vec3 A_j = coupling * symmetric_times(b.S_over_rho2, grad_w) - b.P_over_rho2 * grad_w;
   Vec3 shared = -pi_ij * grad_w;  // pair terms whose work is split half and half
-  if (artificial_weight != 0.0) {
-    shared += artificial_weight * (symmetric_times(a.artificial_stress, grad_w) + symmetric_times(b.artificial_stress, grad_w));
+  if (artificial_i != nullptr) {
+    shared += artificial_weight * (symmetric_times(*artificial_i, grad_w) + symmetric_times(*artificial_j, grad_w));
   }
   t.force_per_mass2 = A_i + A_j + shared;
   const Vec3 half_shared = 0.5 * shared;
