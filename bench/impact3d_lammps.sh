@@ -9,6 +9,7 @@
 #                            builds, $PEERS_BUILD/lammps-build/lmp_smd with PEERS_BUILD=/var/tmp/peers-build)
 #   RANKS="1 2"              LAMMPS rank counts to run
 #   LAYOUTS="1x1 2x1 1x2"    deflect layouts, ranks x threads per rank (compared with LAMMPS on as many cores)
+#   REPEAT=1                 runs of each code and layout, interleaved; the table shows each one's median run
 #   LAMMPS_STEPS=400         LAMMPS runs a fixed step count; 400 steps of its adaptive dt reach t = 6.00 us
 #   CONFIG=bench/configs/impact3d.json, LAMMPS_DX=0.0005   another resolution (both must agree)
 #
@@ -19,6 +20,7 @@ cd "$(dirname "$0")/.."
 deflect=${1:-build/deflect}
 ranks_list=${RANKS:-"1 2"}
 layouts=${LAYOUTS:-"1x1 2x1 1x2"}
+repeat=${REPEAT:-1}
 lammps_steps=${LAMMPS_STEPS:-400}
 config=${CONFIG:-bench/configs/impact3d.json}
 lammps_dx=${LAMMPS_DX:-0.0005}
@@ -47,24 +49,26 @@ sys.exit(code)' "$usage" "${cmd[@]}"
 
 echo "== $(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores, load average: $(cut -d' ' -f1-3 /proc/loadavg)"
 rows=()
-for layout in $layouts; do
-  ranks=${layout%x*} threads=${layout#*x}
-  out="$work/deflect-$layout"
-  launch "$ranks" "$out.usage" "$deflect" solve "$config" --out "$out" --threads "$threads" > "$out.log" 2>&1 ||
-    { cat "$out.log" >&2; exit 1; }
-  rows+=("deflect ${ranks}x$threads $out")
-done
-
 have_lammps=0
-if [ -x "$LMP" ]; then
-  have_lammps=1
-  cp bench/peers/in.machdyn_ulsph_impact3d "$work/"
+[ -x "$LMP" ] && have_lammps=1 && cp bench/peers/in.machdyn_ulsph_impact3d "$work/"
+for rep in $(seq "$repeat"); do
+  for layout in $layouts; do
+    ranks=${layout%x*} threads=${layout#*x}
+    out="$work/deflect-$layout-$rep"
+    launch "$ranks" "$out.usage" "$deflect" solve "$config" --out "$out" --threads "$threads" > "$out.log" 2>&1 ||
+      { cat "$out.log" >&2; exit 1; }
+    rows+=("deflect ${ranks}x$threads $out")
+  done
+  [ "$have_lammps" = 1 ] || continue
   for ranks in $ranks_list; do
-    log="$work/lammps-$ranks.log"
+    log="$work/lammps-$ranks-$rep.log"
     (cd "$work" && launch "$ranks" "$log.usage" "$LMP" -in in.machdyn_ulsph_impact3d -var steps "$lammps_steps" -var dx "$lammps_dx" -log none) \
       > "$log" 2>&1 || { tail -30 "$log" >&2; exit 1; }
     rows+=("lammps ${ranks}x1 $log")
   done
+done
+if [ "$have_lammps" = 1 ]; then
+  :
 else
   echo "LAMMPS: no MACHDYN build at $LMP; build it with bench/peers/build-lammps-machdyn.sh (Debian's source"
   echo "        package, ~5-20 min on 2 cores, once) or set LMP. Running deflect only."
@@ -120,6 +124,18 @@ for r, spec in zip(results, sys.argv[2:]):
     r["per_step_ms"] = 1e3 * r["loop"] / r["steps"]
     r["updates"] = r["particles"] * r["steps"] / r["loop"]
 
+# Each code and layout: the run with the median time per step (REPEAT runs, interleaved), and
+# the spread of all its runs.
+groups = {}
+for r in results:
+    groups.setdefault((r["code"], r["ranks"], r["threads"]), []).append(r)
+results = []
+for key, runs in groups.items():
+    runs.sort(key=lambda r: r["per_step_ms"])
+    median = runs[len(runs) // 2]
+    median["spread"] = f"{runs[0]['per_step_ms']:.1f}-{runs[-1]['per_step_ms']:.1f} ms/step over {len(runs)} runs"
+    results.append(median)
+
 d1 = next(r for r in results if r["code"] == "deflect")
 peer = next((p for p in results if p["code"] == "LAMMPS"), None)
 print(f"deflect set-up: projectile {d1['setup']['projectile']} + plate {d1['setup']['plate']} = {d1['particles']} "
@@ -132,7 +148,7 @@ for r in results:
     print(f"{r['code']:8} {r['ranks']:>5} {r['threads']:>7} {r['particles']:>9} {r['neighbours']:>7.2f} {r['steps']:>5} "
           f"{r['t'] * 1e6:>10.4f} {r['per_step_ms']:>8.2f} {r['updates']:>10.3g} {r['updates'] / r['cores']:>9.3g} "
           f"{r['cpu_share']:>9.2f} {r['cpu_per_step_ms']:>11.2f} "
-          f"{r['v_proj']:>12.1f} {r['v_plate']:>13.1f}  {r['evaluations']}")
+          f"{r['v_proj']:>12.1f} {r['v_plate']:>13.1f}  {r['evaluations']}; {r['spread']}")
 serial = next((r for r in results if r["code"] == "deflect" and r["cores"] == 1), None)
 for r in (r for r in results if r["code"] == "deflect"):
     if serial is not None and r["cores"] > 1:

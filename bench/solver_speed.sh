@@ -9,11 +9,13 @@
 #                                in the same run; an older binary without --threads runs 1x1 and 2x1 only)
 #   LMP=...                      LAMMPS with MACHDYN and SPH (default: bench/peers/build-lammps-machdyn.sh's)
 #   PARTS="impact3d shock3d coarse sedov"   which parts to run
+#   REPEAT=3                     runs of each timing, interleaved; medians are shown (the machine is shared)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 deflect=${1:-build/deflect}
 base=${BASE:-}
 parts=${PARTS:-"impact3d shock3d coarse sedov"}
+repeat=${REPEAT:-3}
 PEERS_BUILD=${PEERS_BUILD:-/var/tmp/peers-build}
 LMP=${LMP:-$PEERS_BUILD/lammps-build/lmp_smd}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
@@ -32,7 +34,7 @@ echo "== solver speed, $(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores, deflect
 
 if [[ " $parts " == *" impact3d "* ]]; then
   echo "== impact3d (LAMMPS MACHDYN's sphere into plate, 36,974 particles, to 6 us)"; load
-  LMP=$LMP LAYOUTS="1x1 2x1 1x2" RANKS="1 2" bench/impact3d_lammps.sh "$deflect"
+  LMP=$LMP LAYOUTS="1x1 2x1 1x2" RANKS="1 2" REPEAT=$repeat bench/impact3d_lammps.sh "$deflect"
 fi
 
 if [[ " $parts " == *" shock3d "* ]]; then
@@ -74,30 +76,47 @@ shape["file"] = os.path.abspath(shape["file"])
 json.dump(config, open(sys.argv[2], "w"))
 PY
   rows=()
-  for layout in 1x1 2x1 1x2; do
-    run "$layout" "$deflect" solve "$work/coarse.json" --out "$work/coarse-new-$layout" > /dev/null
-    rows+=("deflect $layout $work/coarse-new-$layout")
-    if [ -n "$base" ] && [ "${layout#*x}" = 1 ]; then
-      run "$layout" "$base" solve "$work/coarse.json" --out "$work/coarse-base-$layout" > /dev/null
-      rows+=("base $layout $work/coarse-base-$layout")
-    fi
+  for rep in $(seq "$repeat"); do
+    for layout in 1x1 2x1 1x2; do
+      run "$layout" "$deflect" solve "$work/coarse.json" --out "$work/coarse-new-$layout-$rep" > /dev/null
+      rows+=("deflect $layout $work/coarse-new-$layout-$rep")
+      if [ -n "$base" ] && [ "${layout#*x}" = 1 ]; then
+        run "$layout" "$base" solve "$work/coarse.json" --out "$work/coarse-base-$layout-$rep" > /dev/null
+        rows+=("base $layout $work/coarse-base-$layout-$rep")
+      fi
+    done
   done
   /usr/bin/python3 - "${rows[@]}" <<'PY'
-import json, sys
-rows = []
+import csv, json, sys
+runs = {}
 for spec in sys.argv[1:]:
     code, layout, path = spec.split(" ", 2)
     r = json.load(open(f"{path}/result.json"))
+    with open(f"{path}/history.h5.csv") as f:
+        table = list(csv.reader(f))
+    wall_column = [h.split(" [")[0] for h in table[0]].index("wall_time")
+    loop = float(table[-1][wall_column]) - float(table[1][wall_column])
     ranks, threads = map(int, layout.split("x"))
-    rows.append(dict(code=code, layout=layout, cores=ranks * threads, wall=r["wall_time_s"], steps=r["steps"],
-                     particles=r["particles"], dv=r["metrics"]["delta_v_m_s"]))
-print(f"{'binary':8} {'layout':>6} {'particles':>9} {'steps':>5} {'wall [s]':>8} {'updates/s':>10} {'per core':>9} {'efficiency':>10}  delta_v [m/s]")
+    runs.setdefault((code, layout), []).append(dict(code=code, layout=layout, cores=ranks * threads, wall=r["wall_time_s"],
+                                                    loop=loop, steps=r["steps"], particles=r["particles"],
+                                                    dv=r["metrics"]["delta_v_m_s"]))
+rows = []
+for key, group in runs.items():
+    group.sort(key=lambda r: r["wall"])
+    median = group[len(group) // 2]
+    median["spread"] = f"{group[0]['wall']:.2f}-{group[-1]['wall']:.2f} s over {len(group)}"
+    rows.append(median)
+print("wall: result.json's wall_time_s (set-up and output included, as the issue's 2.15e5 figure); loop: the stepping")
+print("loop alone (history wall_time, first row to last); medians of the runs")
+print(f"{'binary':8} {'layout':>6} {'particles':>9} {'steps':>5} {'wall [s]':>8} {'updates/s':>10} {'per core':>9} "
+      f"{'efficiency':>10} {'loop [s]':>8} {'loop eff.':>9}  delta_v [m/s]       wall spread")
 for r in rows:
     r["updates"] = r["particles"] * r["steps"] / r["wall"]
     serial = next(s for s in rows if s["code"] == r["code"] and s["cores"] == 1)
     eff = serial["wall"] / (r["wall"] * r["cores"])
+    loop_eff = serial["loop"] / (r["loop"] * r["cores"])
     print(f"{r['code']:8} {r['layout']:>6} {r['particles']:>9} {r['steps']:>5} {r['wall']:>8.2f} {r['updates']:>10.3g} "
-          f"{r['updates'] / r['cores']:>9.3g} {eff:>10.2f}  {r['dv']:.15g}")
+          f"{r['updates'] / r['cores']:>9.3g} {eff:>10.2f} {r['loop']:>8.2f} {loop_eff:>9.2f}  {r['dv']:.15g} {r['spread']}")
 for r in rows:
     if r["code"] != "deflect":
         continue
@@ -111,18 +130,26 @@ fi
 
 if [[ " $parts " == *" sedov "* ]]; then
   echo "== Sedov 3D, 46^3 = 97,336 particles, 40 steps (bench/configs/sedov_100k.json)"; load
-  declare -A sedov
-  for layout in 1x1 2x1 1x2; do
-    out=$(run "$layout" "$deflect" verify sedov --config bench/configs/sedov_100k.json --json | tail -n 1)
-    sedov[$layout]=$(/usr/bin/python3 -c "import json,sys; d=json.loads(sys.argv[1]); print(d['wall_seconds'], d['steps'], d['particles'])" "$out")
+  sedov_rows=()
+  for rep in $(seq "$repeat"); do
+    for layout in 1x1 2x1 1x2; do
+      out=$(run "$layout" "$deflect" verify sedov --config bench/configs/sedov_100k.json --json | tail -n 1)
+      sedov_rows+=("$layout $(/usr/bin/python3 -c "import json,sys; d=json.loads(sys.argv[1]); print(d['wall_seconds'], d['steps'], d['particles'])" "$out")")
+    done
   done
-  /usr/bin/python3 - "${sedov[1x1]}" "${sedov[2x1]}" "${sedov[1x2]}" <<'PY'
+  /usr/bin/python3 - "${sedov_rows[@]}" <<'PY'
 import sys
-rows = [("1x1", 1), ("2x1", 2), ("1x2", 2)]
-serial = float(sys.argv[1].split()[0])
-for (layout, cores), text in zip(rows, sys.argv[1:]):
-    wall, steps, n = map(float, text.split())
+runs = {}
+for text in sys.argv[1:]:
+    layout, wall, steps, n = text.split()
+    runs.setdefault(layout, []).append((float(wall), float(steps), float(n)))
+median = {k: sorted(v)[len(v) // 2] for k, v in runs.items()}
+serial = median["1x1"][0]
+for layout, cores in (("1x1", 1), ("2x1", 2), ("1x2", 2)):
+    wall, steps, n = median[layout]
+    walls = sorted(w for w, _, _ in runs[layout])
     print(f"sedov {layout}: {wall / steps * 1e3:.1f} ms/step, {n * steps / wall:.3g} particle-updates/s, "
-          f"{n * steps / wall / cores:.3g} per core, parallel efficiency {serial / (wall * cores):.2f}")
+          f"{n * steps / wall / cores:.3g} per core, parallel efficiency {serial / (wall * cores):.2f} "
+          f"(median of {len(walls)}: {walls[0]:.2f}-{walls[-1]:.2f} s)")
 PY
 fi

@@ -1,5 +1,7 @@
 #include "deflect/solver/domain.hpp"
 
+#include "deflect/solver/parallel.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -162,15 +164,24 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
     const Vec3 support_lo(b[6], b[7], b[8]), support_hi(b[9], b[10], b[11]);
     for (const auto& shift : shifts) {
       if (dest == rank_ && shift.isZero()) continue;
-      for (std::size_t i = 0; i < n; ++i) {
-        const Vec3 xi = x[i] + shift;
-        const double reach = kernel_extent * h[i];
-        const bool reaches_them = squared_distance_to_box(xi, lo, hi) < reach * reach;
-        const bool inside_their_support = squared_distance_to_box(xi, support_lo, support_hi) == 0.0;
-        if (reaches_them || inside_their_support) {
-          send_index_[dest].push_back(static_cast<std::uint32_t>(i));
-          send_shift_[dest].push_back(shift);
+      // Threads test contiguous blocks of particles; the blocks' picks are appended in block
+      // order, so the plan (and the ghosts' order) is the one a single thread makes.
+      const int threads = threads_for(n, 4096);
+      std::vector<std::vector<std::uint32_t>> picked(static_cast<std::size_t>(threads));
+      parallel_region(threads, [&](int t) {
+        const Block block = block_of(n, t, threads);
+        auto& mine = picked[static_cast<std::size_t>(t)];
+        for (std::size_t i = block.begin; i < block.end; ++i) {
+          const Vec3 xi = x[i] + shift;
+          const double reach = kernel_extent * h[i];
+          const bool reaches_them = squared_distance_to_box(xi, lo, hi) < reach * reach;
+          const bool inside_their_support = squared_distance_to_box(xi, support_lo, support_hi) == 0.0;
+          if (reaches_them || inside_their_support) mine.push_back(static_cast<std::uint32_t>(i));
         }
+      });
+      for (const auto& block : picked) {
+        send_index_[dest].insert(send_index_[dest].end(), block.begin(), block.end());
+        send_shift_[dest].insert(send_shift_[dest].end(), block.size(), shift);
       }
     }
   }
@@ -214,10 +225,12 @@ void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copi
     total_recv += recv_bytes[r];
   }
   std::vector<char> send_buffer(total_send), recv_buffer(total_recv);
-  char* out = send_buffer.data();
+  // Every record has a fixed place in the buffers, so packing and unpacking split over threads.
   for (int r = 0; r < size_; ++r) {
-    for (std::size_t k = 0; k < send_index_[r].size(); ++k) {
+    char* base = send_buffer.data() + send_offset[r];
+    parallel_for(send_index_[r].size(), [&](std::size_t k) {
       const std::size_t i = send_index_[r][k];
+      char* out = base + k * record;
       for (const auto& c : copiers) {
         const char* source = static_cast<const char*>(c.column(store)) + i * c.bytes;
         if (c.is_position) {
@@ -228,18 +241,19 @@ void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copi
         }
         out += c.bytes;
       }
-    }
+    });
   }
   MPI_Alltoallv(send_buffer.data(), send_bytes.data(), send_offset.data(), MPI_BYTE, recv_buffer.data(),
                 recv_bytes.data(), recv_offset.data(), MPI_BYTE, comm_);
-  const char* in = recv_buffer.data();
-  std::size_t ghost = store.n_owned();
-  for (std::size_t k = 0; k < ghost_sources_total_; ++k, ++ghost) {
+  const std::size_t first_ghost = store.n_owned();
+  parallel_for(ghost_sources_total_, [&](std::size_t k) {
+    const char* in = recv_buffer.data() + k * record;
+    const std::size_t ghost = first_ghost + k;
     for (const auto& c : copiers) {
       std::memcpy(static_cast<char*>(c.column(store)) + ghost * c.bytes, in, c.bytes);
       in += c.bytes;
     }
-  }
+  });
 }
 
 void Domain::migrate(ParticleStore& store, const std::vector<int>& destination) {

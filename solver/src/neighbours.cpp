@@ -40,6 +40,20 @@ inline int clamp_cell(double coordinate, int lo, int hi) {
   return static_cast<int>(std::clamp(std::floor(coordinate), static_cast<double>(lo), static_cast<double>(hi)));
 }
 
+/// The threads' lists one after the other, in thread order.
+void concatenate(std::span<const PairList> parts, PairList& out) {
+  std::size_t total = 0;
+  for (const auto& part : parts) total += part.size();
+  out.first.resize(total);
+  out.second.resize(total);
+  std::size_t at = 0;
+  for (const auto& part : parts) {
+    std::copy(part.first.begin(), part.first.end(), out.first.begin() + static_cast<std::ptrdiff_t>(at));
+    std::copy(part.second.begin(), part.second.end(), out.second.begin() + static_cast<std::ptrdiff_t>(at));
+    at += part.size();
+  }
+}
+
 }  // namespace
 
 void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, double kernel_extent) {
@@ -149,16 +163,7 @@ void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, st
     for (std::size_t i = block.begin; i < block.end; ++i)
       scan_particle(static_cast<std::uint32_t>(i), n_owned, out, partners_[static_cast<std::size_t>(t)]);
   });
-  std::size_t total = 0;
-  for (const auto& part : per_thread_) total += part.size();
-  pairs.first.resize(total);
-  pairs.second.resize(total);
-  std::size_t at = 0;
-  for (const auto& part : per_thread_) {
-    std::copy(part.first.begin(), part.first.end(), pairs.first.begin() + static_cast<std::ptrdiff_t>(at));
-    std::copy(part.second.begin(), part.second.end(), pairs.second.begin() + static_cast<std::ptrdiff_t>(at));
-    at += part.size();
-  }
+  concatenate(per_thread_, pairs);
 }
 
 void CellPairSearch::scan_particle(std::uint32_t i, std::size_t n_owned, PairList& out,
@@ -325,19 +330,9 @@ std::size_t select_interacting_pairs(std::span<const Vec3> positions, std::span<
     out.second.resize(kept);
     links[static_cast<std::size_t>(t)] = owned_links;
   });
-  std::size_t size = 0, owned_links = 0;
-  for (int t = 0; t < threads; ++t) {
-    size += parts[static_cast<std::size_t>(t)].size();
-    owned_links += links[static_cast<std::size_t>(t)];
-  }
-  interacting.first.resize(size);
-  interacting.second.resize(size);
-  std::size_t at = 0;
-  for (const auto& part : parts) {
-    std::copy(part.first.begin(), part.first.end(), interacting.first.begin() + static_cast<std::ptrdiff_t>(at));
-    std::copy(part.second.begin(), part.second.end(), interacting.second.begin() + static_cast<std::ptrdiff_t>(at));
-    at += part.size();
-  }
+  std::size_t owned_links = 0;
+  for (int t = 0; t < threads; ++t) owned_links += links[static_cast<std::size_t>(t)];
+  concatenate(parts, interacting);
   return owned_links;
 }
 
