@@ -1,5 +1,7 @@
 #include "deflect/solver/impact/diagnostics.hpp"
 
+#include "deflect/solver/domain.hpp"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -32,10 +34,9 @@ void ImpactDiagnostics::initialise(const ParticleStore& initial) {
     local[0] += m[i];
     local[1] += m[i] * rho[i];
   }
-  double global[2];
-  MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_SUM, comm_);
-  initial_target_mass_ = global[0];
-  initial_target_density_ = global[0] > 0 ? global[1] / global[0] : 0.0;
+  global_sum(comm_, local);
+  initial_target_mass_ = local[0];
+  initial_target_density_ = local[0] > 0 ? local[1] / local[0] : 0.0;
   initialised_ = true;  // height_map() needs the density threshold
   initial_map_ = height_map(initial);
 }
@@ -57,17 +58,15 @@ HeightMap ImpactDiagnostics::height_map(const ParticleStore& store) const {
     if (!surface.inside(x[i]) && !surface.any_within(x[i], setup_.problem.ejecta.min_height_m)) continue;
     map.add(local);
   }
-  HeightMap global = map;
-  MPI_Allreduce(map.top.data(), global.top.data(), static_cast<int>(map.top.size()), MPI_DOUBLE, MPI_MAX, comm_);
-  return global;
+  global_max(comm_, map.top);
+  return map;
 }
 
 ImpactSample ImpactDiagnostics::sample(const ParticleStore& store) const {
   const MomentumBudget local =
       local_budget(store, ejecta_, setup_.problem.target_material_id, setup_.problem.damage_threshold);
-  const std::vector<double> packed = local.pack();
-  std::vector<double> reduced(packed.size());
-  MPI_Allreduce(packed.data(), reduced.data(), static_cast<int>(packed.size()), MPI_DOUBLE, MPI_SUM, comm_);
+  std::vector<double> reduced = local.pack();
+  global_sum(comm_, reduced);
   ImpactSample s;
   s.budget = MomentumBudget::unpack(reduced);
   const ImpactGeometry& g = setup_.geometry;

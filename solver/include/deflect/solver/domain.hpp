@@ -7,6 +7,7 @@
 #include <mpi.h>
 
 #include <array>
+#include <span>
 #include <cstdint>
 #include <vector>
 
@@ -18,6 +19,12 @@ struct BoundaryBox {
   Vec3 upper = Vec3::Zero();  // [m]
   bool any_periodic() const { return periodic[0] || periodic[1] || periodic[2]; }
 };
+
+/// Element-wise global sum / max of `values` over `comm` (in place): the reductions of code that
+/// holds a communicator but no Domain (the impact diagnostics), kept in the domain layer so that
+/// physics and diagnostics never call MPI themselves. Collective.
+void global_sum(MPI_Comm comm, std::span<double> values);
+void global_max(MPI_Comm comm, std::span<double> values);
 
 class Domain {
  public:
