@@ -95,20 +95,11 @@ void Domain::wrap_periodic(ParticleStore& store) const {
   }
 }
 
-std::vector<Domain::FieldCopier> Domain::ghost_field_copiers() const {
+std::vector<Domain::FieldCopier> Domain::field_copiers(unsigned with_role, unsigned without_role) {
   std::vector<FieldCopier> copiers;
   ParticleStore::for_each_field([&](auto tag) {
     using F = decltype(tag);
-    if (F::roles & role::ghost) copiers.push_back(make_copier<F>());
-  });
-  return copiers;
-}
-
-std::vector<Domain::FieldCopier> Domain::state_field_copiers() const {
-  std::vector<FieldCopier> copiers;
-  ParticleStore::for_each_field([&](auto tag) {
-    using F = decltype(tag);
-    if (F::roles & role::migrate) copiers.push_back(make_copier<F>());
+    if ((F::roles & with_role) && !(F::roles & without_role)) copiers.push_back(make_copier<F>());
   });
   return copiers;
 }
@@ -199,21 +190,14 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
   MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count_.data(), 1, MPI_INT, comm_);
   ghost_sources_total_ = std::accumulate(recv_count_.begin(), recv_count_.end(), std::size_t{0});
   store.resize_ghosts(ghost_sources_total_);
-  exchange(store, ghost_field_copiers());
+  exchange(store, field_copiers(role::ghost));
 }
 
 void Domain::refresh_ghosts(ParticleStore& store) {
   if (store.n_ghost() != ghost_sources_total_)
     throw std::logic_error("refresh_ghosts: the store's ghosts are not those of the last build_ghosts");
   // Mass, ids and material stay as the build sent them (role::constant).
-  static const std::vector<FieldCopier> changing = [] {
-    std::vector<FieldCopier> copiers;
-    ParticleStore::for_each_field([&](auto tag) {
-      using F = decltype(tag);
-      if ((F::roles & role::ghost) && !(F::roles & role::constant)) copiers.push_back(make_copier<F>());
-    });
-    return copiers;
-  }();
+  static const std::vector<FieldCopier> changing = field_copiers(role::ghost, role::constant);
   exchange(store, changing);
 }
 
@@ -264,7 +248,7 @@ void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copi
 }
 
 void Domain::migrate(ParticleStore& store, const std::vector<int>& destination) {
-  const auto copiers = state_field_copiers();
+  const auto copiers = field_copiers(role::migrate);
   std::size_t record = 0;
   for (const auto& c : copiers) record += c.bytes;
   const std::size_t n = store.n_owned();

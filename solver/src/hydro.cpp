@@ -52,9 +52,7 @@ PairCounts sum_density(ParticleStore& store, const PairList& pairs, const Kernel
   const auto& m = store.get<field::Mass>();
   const auto& h = store.get<field::SmoothingLength>();
   auto& rho = store.get<field::Density>();
-  // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
-  static thread_local PairAccumulators<DensitySum> sums_storage;
-  auto& sums = sums_storage;
+  auto& sums = thread_scratch<PairAccumulators<DensitySum>>();
   PairCounts counts;
   with_kernel(kernel.type(), [&](auto W) {
     const double extent = W.extent;
@@ -76,9 +74,7 @@ PairCounts velocity_gradients(ParticleStore& store, const PairList& pairs, const
   const auto& h = store.get<field::SmoothingLength>();
   const auto& rho = store.get<field::Density>();
   auto& gradient = store.get<field::VelocityGradient>();
-  // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
-  static thread_local PairAccumulators<GradientSum> sums_storage;
-  auto& sums = sums_storage;
+  auto& sums = thread_scratch<PairAccumulators<GradientSum>>();
   PairCounts counts;
   with_kernel(kernel.type(), [&](auto W) {
     counts = for_each_pair<Cutoff::symmetric>(
@@ -116,9 +112,7 @@ PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const 
   const bool reconstruct = viscosity.reconstruction;
 
   // Each particle's side of its pairs, once per sweep (owned and ghosts).
-  // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
-  static thread_local std::vector<pair::GasSide> sides_storage;
-  auto& sides = sides_storage;
+  auto& sides = thread_scratch<std::vector<pair::GasSide>>();
   sides.resize(n_all);
   parallel_for(n_all, [&](std::size_t i) {
     pair::GasSide& s = sides[i];
@@ -133,9 +127,7 @@ PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const 
     s.grad_v = reconstruct ? &grad_v[i] : nullptr;
   });
 
-  // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
-  static thread_local PairAccumulators<GasSum> sums_storage;
-  auto& sums = sums_storage;
+  auto& sums = thread_scratch<PairAccumulators<GasSum>>();
   PairCounts counts;
   with_kernel(kernel.type(), [&](auto W) {
     counts = for_each_pair<Cutoff::symmetric>(pairs, x, h, n, W.extent, sums, [&](const PairGeometry& g, GasSum* acc_i, GasSum* acc_j) __attribute__((always_inline)) {

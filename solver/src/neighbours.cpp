@@ -251,7 +251,7 @@ void CellPairSearch::scan_particle(std::uint32_t i, std::size_t n_owned, PairLis
       hi[ax] = std::min(hi[ax], fine.dims[ax] - 1);
     }
     if (outside) continue;
-    const Vec3* fx = fine.member_x.data();
+    const Vec3* fine_x = fine.member_x.data();
     const std::uint32_t* fine_members = fine.members.data();
     for (int z = lo[2]; z <= hi[2]; ++z)
       for (int y = lo[1]; y <= hi[1]; ++y) {
@@ -263,7 +263,7 @@ void CellPairSearch::scan_particle(std::uint32_t i, std::size_t n_owned, PairLis
         for (std::uint32_t b = row_begin; b < row_end; ++b) {
           const std::uint32_t j = fine_members[b];
           slot[found] = j;
-          found += ((xi - fx[b]).squaredNorm() < reach2) & !(i_ghost & (j >= n_owned));
+          found += ((xi - fine_x[b]).squaredNorm() < reach2) & !(i_ghost & (j >= n_owned));
         }
       }
   }
@@ -296,43 +296,21 @@ void find_pairs_brute_force(std::span<const Vec3> positions, std::span<const dou
 std::size_t select_interacting_pairs(std::span<const Vec3> positions, std::span<const double> smoothing_lengths,
                                      std::size_t n_owned, double kernel_extent, const PairList& listed,
                                      PairList& interacting) {
-  // Threads filter contiguous blocks and the blocks are concatenated in order: the same list as
-  // one thread's.
-  const std::size_t total = listed.size();
-  const int threads = std::max(1, std::min<int>(max_threads(), static_cast<int>(total / 4096 + 1)));
-  // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
-  static thread_local std::vector<PairList> parts_storage;
-  auto& parts = parts_storage;
-  static thread_local std::vector<std::size_t> links_storage;
-  auto& links = links_storage;
-  parts.resize(static_cast<std::size_t>(threads));
-  links.assign(static_cast<std::size_t>(threads), 0);
-  parallel_region(threads, [&](int t) {
-    PairList& out = parts[static_cast<std::size_t>(t)];
-    const std::size_t begin = total * static_cast<std::size_t>(t) / threads;
-    const std::size_t end = total * static_cast<std::size_t>(t + 1) / threads;
-    out.first.resize(end - begin);
-    out.second.resize(end - begin);
-    std::uint32_t* first = out.first.data();
-    std::uint32_t* second = out.second.data();
-    std::size_t kept = 0, owned_links = 0;
-    // Without a branch: the pair is always written, the count advances when it is inside.
-    for (std::size_t k = begin; k < end; ++k) {
-      const std::uint32_t i = listed.first[k], j = listed.second[k];
-      const double reach = kernel_extent * std::max(smoothing_lengths[i], smoothing_lengths[j]);
-      const bool inside = (positions[i] - positions[j]).squaredNorm() < reach * reach;
-      first[kept] = i;
-      second[kept] = j;
-      kept += inside;
-      owned_links += inside * ((i < n_owned) + (j < n_owned));
-    }
-    out.first.resize(kept);
-    out.second.resize(kept);
-    links[static_cast<std::size_t>(t)] = owned_links;
-  });
-  std::size_t owned_links = 0;
-  for (int t = 0; t < threads; ++t) owned_links += links[static_cast<std::size_t>(t)];
-  concatenate(parts, interacting);
+  // The same cut-off the sweeps apply to a listed pair (pair_loop.hpp), as a list of its own.
+  interacting.first.resize(listed.size());
+  interacting.second.resize(listed.size());
+  std::size_t kept = 0, owned_links = 0;
+  for (std::size_t k = 0; k < listed.size(); ++k) {
+    const std::uint32_t i = listed.first[k], j = listed.second[k];
+    const double reach = kernel_extent * std::max(smoothing_lengths[i], smoothing_lengths[j]);
+    if ((positions[i] - positions[j]).squaredNorm() >= reach * reach) continue;
+    interacting.first[kept] = i;
+    interacting.second[kept] = j;
+    ++kept;
+    owned_links += (i < n_owned) + (j < n_owned);
+  }
+  interacting.first.resize(kept);
+  interacting.second.resize(kept);
   return owned_links;
 }
 

@@ -66,6 +66,7 @@ std::size_t check_against_brute_force(const std::string& what, const std::vector
   PairList again;
   search.find(x, h, n_owned, extent, again);
   CHECK(again.first == cells.first);
+  CHECK(again.second == cells.second);
   return search.levels();
 }
 

@@ -76,9 +76,7 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
   const bool use_artificial_stress = as.epsilon > 0.0;
 
   using Sum = SolidSum<Correct>;
-  // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
-  static thread_local PairAccumulators<Sum> sums_storage;
-  auto& sums = sums_storage;
+  auto& sums = thread_scratch<PairAccumulators<Sum>>();
   const PairCounts counts = for_each_pair<Cutoff::symmetric>(
       pairs, x, h, n, W::extent, sums, [&](const PairGeometry& g, Sum* acc_i, Sum* acc_j) __attribute__((always_inline)) {
     const pair::SolidSide& si = sides[g.i];
@@ -144,11 +142,8 @@ PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const 
 
   // Each particle's side of its pairs, owned and ghosts alike (ghosts carry S, P, rho, D), once
   // per evaluation rather than once per pair.
-  // A thread_local is not captured by the worker threads' lambdas: they see it through this reference.
-  static thread_local std::vector<pair::SolidSide> sides_storage;
-  static thread_local std::vector<SymTensor> artificial_storage;
-  auto& sides = sides_storage;
-  auto& artificial = artificial_storage;
+  auto& sides = thread_scratch<std::vector<pair::SolidSide>>();
+  auto& artificial = thread_scratch<std::vector<SymTensor>>();
   sides.resize(n_all);
   artificial.resize(use_artificial_stress ? n_all : 0);
   parallel_for(n_all, [&](std::size_t i) {

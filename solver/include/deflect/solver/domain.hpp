@@ -84,8 +84,8 @@ class Domain {
             [](ParticleStore& s) -> void* { return s.get<F>().data(); }};
   }
   void exchange(ParticleStore& store, const std::vector<FieldCopier>& copiers);
-  std::vector<FieldCopier> ghost_field_copiers() const;
-  std::vector<FieldCopier> state_field_copiers() const;
+  /// Copiers of every field with some role of `with_role` and none of `without_role`.
+  static std::vector<FieldCopier> field_copiers(unsigned with_role, unsigned without_role = 0);
   void migrate(ParticleStore& store, const std::vector<int>& destination);
   void sort_along_morton_curve(ParticleStore& store) const;
 

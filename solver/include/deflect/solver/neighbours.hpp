@@ -7,8 +7,8 @@
 // A list searched with a larger reach, (1 + skin) * extent * max(h), stays complete for several
 // steps (a Verlet list): SkinReference records the positions and smoothing lengths of the build
 // and says when some particle may have brought a pair into the true support. Each evaluation
-// hands the pair loops only the listed pairs inside the support (select_interacting_pairs); the
-// loops skip pairs beyond the support anyway (the kernels are 0 there).
+// hands the pair loops the whole list; the loop engine (pair_loop.hpp) skips the pairs beyond
+// the support.
 #include "deflect/solver/particles.hpp"
 
 #include <array>
@@ -76,7 +76,8 @@ void find_pairs_brute_force(std::span<const Vec3> positions, std::span<const dou
 
 /// Copies the pairs of `listed` inside the true support r_ij < extent * max(h_i, h_j) to
 /// `interacting`, in the listed order, and returns the sum over owned particles of their
-/// neighbour counts. The pair loops of one derivative evaluation then run over true pairs only.
+/// neighbour counts: the pairs and counts a sweep over `listed` sees (for tests and tools; the
+/// time loop lets the sweeps filter the list themselves).
 std::size_t select_interacting_pairs(std::span<const Vec3> positions, std::span<const double> smoothing_lengths,
                                      std::size_t n_owned, double kernel_extent, const PairList& listed,
                                      PairList& interacting);

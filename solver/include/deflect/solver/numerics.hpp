@@ -3,12 +3,44 @@
 // viscosity, pair search and the solid-mechanics switches. Its own header, so that code that
 // reads or writes the numerics (configs, checkpoints, the campaign) does not pull in the solver.
 #include "deflect/solver/config.hpp"
-#include "deflect/solver/hydro.hpp"
 #include "deflect/solver/kernel.hpp"
 
 #include <nlohmann/json.hpp>
 
 namespace deflect::solver {
+
+/// Which signal speed drives the artificial conductivity.
+enum class ConductivitySignal {
+  pressure,  // v_sig^u = sqrt(|P_i - P_j| / rhobar) (Price 2008): acts wherever P jumps
+  velocity,  // v_sig^u = |v_ij . r_hat_ij| (Wadsley et al. 2008; Price et al. 2018): acts where the flow is sheared or compressed
+};
+
+/// Artificial conductivity of thermal energy (Price 2008, eq. 28 with his v_sig^u):
+///   (du_i/dt)_cond = sum_j (m_j / rhobar_ij) alpha_u v_sig^u (u_i - u_j) r_hat_ij . grad_i W_ij,
+/// antisymmetric in i <-> j, so sum_i m_i (du_i/dt)_cond = 0 pair by pair: total energy is kept.
+/// It diffuses the excess entropy a shock deposits where it forms (the "wall heating" of Noh's
+/// problem), with diffusivity ~ (2/3) alpha_u v_sig^u <r>_W. alpha_u = 0 switches it off.
+struct ConductivityParameters {
+  double alpha = 0.0;  // alpha_u [1]; Price (2008) uses 1 with the pressure signal
+  ConductivitySignal signal = ConductivitySignal::pressure;
+};
+
+/// Monaghan–Gingold artificial viscosity with h defined as in kernel.hpp (support = extent * h):
+/// mu_ij = h_ij v_ij.r_ij / (r_ij^2 + eps h_ij^2) when v_ij.r_ij < 0, else 0;
+/// Pi_ij = (-C_l cbar mu_ij + C_q mu_ij^2) / rhobar.
+struct ViscosityParameters {
+  double linear = 1.0;     // C_l (Monaghan's alpha); the paper's Spheral runs used 1.5 with their h
+  double quadratic = 2.0;  // C_q (Monaghan's beta); the paper used 0.75
+  double epsilon = 0.01;   // softening of mu near r = 0
+  ConductivityParameters conductivity;  // the thermal twin of the viscosity (off by default)
+  /// Slope-limited linear reconstruction of the velocities to the pair's midpoint before mu_ij is
+  /// formed (Christensen 1990; Frontiere, Raskin & Owen 2017; Rosswog 2020, MAGMA2). In a smooth
+  /// flow - also a smooth *converging* one such as Noh's inflow, where plain Monaghan-Gingold
+  /// viscosity heats the cold gas ahead of the shock - the reconstructed velocities agree to second
+  /// order and mu_ij ~ 0; at a shock the limiter drops the reconstruction and the full viscosity
+  /// acts. Needs the velocity gradient of every particle, ghosts included (velocity_gradients()).
+  bool reconstruction = false;
+};
 
 enum class DensityMode { continuity, summation };
 

@@ -52,21 +52,15 @@ class PairAccumulators {
   /// The merged accumulator of owned particle i after for_each_pair.
   const Acc& operator[](std::size_t i) const { return buffers_[0][i]; }
   Acc& operator[](std::size_t i) { return buffers_[0][i]; }
-  std::size_t size() const { return buffers_.empty() ? 0 : buffers_[0].size(); }
 
-  void prepare(int threads, std::size_t n_owned) {
+  /// Makes room for `threads` buffers (each thread sizes and zeroes its own).
+  void prepare(int threads) {
     if (buffers_.size() < static_cast<std::size_t>(threads)) buffers_.resize(static_cast<std::size_t>(threads));
-    threads_ = threads;
-    n_ = n_owned;
   }
   std::vector<Acc>& buffer(int t) { return buffers_[static_cast<std::size_t>(t)]; }
-  int threads() const { return threads_; }
-  std::size_t n_owned() const { return n_; }
 
  private:
   std::vector<std::vector<Acc>> buffers_;
-  int threads_ = 1;
-  std::size_t n_ = 0;
 };
 
 /// Visits every listed pair inside the cut-off: fn(geometry, acc_i, acc_j) with acc_i (acc_j)
@@ -75,11 +69,11 @@ class PairAccumulators {
 /// skin-enlarged (Verlet) list: pairs beyond the support are skipped here, at the cost of one
 /// distance, rather than copied out by a separate filtering pass.
 template <Cutoff cutoff, class Acc, class PairFn>
-PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
-                   double extent, PairAccumulators<Acc>& acc, PairFn&& fn) {
+PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::span<const double> h,
+                         std::size_t n_owned, double extent, PairAccumulators<Acc>& acc, PairFn&& fn) {
   const std::size_t count = pairs.size();
   const int threads = threads_for(count, 8192);
-  acc.prepare(threads, n_owned);
+  acc.prepare(threads);
   const double extent2 = extent * extent;
   const std::uint32_t* first = pairs.first.data();
   const std::uint32_t* second = pairs.second.data();

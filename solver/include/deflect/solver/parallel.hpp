@@ -20,6 +20,17 @@ int max_threads();
 /// Sets the thread count of every later parallel region (>= 1).
 void set_threads(int threads);
 
+/// This thread's persistent scratch object of type T, kept between calls so that a sweep does not
+/// allocate per step. One object per type and thread: a caller must not hold it across a call to
+/// another user of the same type. Bind it to a reference before a parallel region: the worker
+/// threads' lambdas then see the caller's object (a thread_local named inside a lambda would be
+/// the worker's own).
+template <class T>
+T& thread_scratch() {
+  static thread_local T value;
+  return value;
+}
+
 /// Calls fn(t) once for every t in [0, threads), in parallel; a team smaller than asked for
 /// still runs every t.
 template <class Fn>
