@@ -66,7 +66,8 @@ PairCounts sum_density(ParticleStore& store, const PairList& pairs, const Kernel
   return counts;
 }
 
-PairCounts velocity_gradients(ParticleStore& store, const PairList& pairs, const Kernel& kernel) {
+PairCounts velocity_gradients(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
+                              ActiveParticles active) {
   const std::size_t n = store.n_owned();
   const auto& x = store.get<field::Position>();
   const auto& v = store.get<field::Velocity>();
@@ -83,16 +84,17 @@ PairCounts velocity_gradients(ParticleStore& store, const PairList& pairs, const
           const Vec3 v_ij = v[g.i] - v[g.j];
           if (acc_i) pair::add_gradient_terms(acc_i->gradient, acc_i->correction, m[g.j] / rho[g.j], v_ij, g.r_ij, grad_w);
           if (acc_j) pair::add_gradient_terms(acc_j->gradient, acc_j->correction, m[g.i] / rho[g.i], v_ij, g.r_ij, grad_w);
-        });
+        }, active);
   });
   parallel_for(n, [&](std::size_t i) {
+    if (!active(i)) return;
     gradient[i] = pair::corrected_gradient(sums[i].gradient, sums[i].correction, kHydroGradientMinDeterminant, true);
   });
   return counts;
 }
 
 PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
-                             const ViscosityParameters& viscosity) {
+                             const ViscosityParameters& viscosity, ActiveParticles active) {
   const std::size_t n = store.n_owned();
   const std::size_t n_all = store.size();
   const auto& x = store.get<field::Position>();
@@ -147,9 +149,10 @@ PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const 
         acc_j->drho += si.m * t.work;
         acc_j->mu_max = std::max(acc_j->mu_max, -t.mu);
       }
-    });
+    }, active);
   });
   parallel_for(n, [&](std::size_t i) {
+    if (!active(i)) return;
     a[i] = sums[i].a;
     du[i] = sums[i].du;
     drho[i] = sums[i].drho;

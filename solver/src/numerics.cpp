@@ -36,6 +36,10 @@ NumericsConfig numerics_from_json(ConfigSection s) {
                                         ? ConductivitySignal::velocity
                                         : ConductivitySignal::pressure;
   conduct.finish();
+  auto bins = s.section("time_bins");
+  n.time_bins.max_bins = static_cast<int>(bins.integer("max_bins", n.time_bins.max_bins, 0, 20));
+  n.time_bins.limiter_bins = static_cast<int>(bins.integer("limiter_bins", n.time_bins.limiter_bins, 1, 20));
+  bins.finish();
   s.finish();
   if (n.h_min >= n.h_max) s.fail("h_min_m", "h_min_m < h_max_m");
   return n;
@@ -61,7 +65,8 @@ nlohmann::json to_json(const NumericsConfig& n) {
             {"reconstruction", n.viscosity.reconstruction}}},
           {"conductivity",
            {{"alpha_u", n.viscosity.conductivity.alpha},
-            {"signal", n.viscosity.conductivity.signal == ConductivitySignal::velocity ? "velocity" : "pressure"}}}};
+            {"signal", n.viscosity.conductivity.signal == ConductivitySignal::velocity ? "velocity" : "pressure"}}},
+          {"time_bins", {{"max_bins", n.time_bins.max_bins}, {"limiter_bins", n.time_bins.limiter_bins}}}};
 }
 
 }  // namespace deflect::solver

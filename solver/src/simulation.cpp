@@ -63,18 +63,33 @@ void Simulation::update_material_state(Stage stage) {
   }
   group_by_material();
   matrix_density_.resize(store_.n_owned());
+  // Every particle's state is predicted to the sync point (its neighbours see it there); only the
+  // particles that end their step commit theirs (plastic strain, compaction history, kick state).
+  const bool committed = stage == Stage::committed;
+  if (committed && !all_active_) select_active_members();
   for (std::size_t k = 0; k < materials_.size(); ++k)
-    update_material_group(store_, materials_[k], material_members_[k], stage == Stage::committed, matrix_density_);
+    update_material_group(store_, materials_[k], committed && !all_active_ ? active_members_[k] : material_members_[k],
+                          committed, matrix_density_);
+}
+
+void Simulation::select_active_members() {
+  active_members_.assign(materials_.size(), {});
+  for (std::size_t k = 0; k < materials_.size(); ++k)
+    for (const auto i : material_members_[k])
+      if (active_[i]) active_members_[k].push_back(i);
 }
 
 void Simulation::solid_rates() {
+  if (!all_active_) select_active_members();
   for (std::size_t k = 0; k < materials_.size(); ++k)
-    material_group_rates(store_, materials_[k], material_members_[k], numerics_, kernel_.extent());
+    material_group_rates(store_, materials_[k], all_active_ ? material_members_[k] : active_members_[k], numerics_,
+                         kernel_.extent());
 }
 
 bool Simulation::pair_rebuild_due() const {
   // Every rank knows the same requests and the same step count; only the skin test is local.
-  if (pair_rebuild_requested_ || rebalance_due_ || numerics_.neighbour_skin <= 0.0) return true;
+  // Re-partitioning waits for a point where every particle is synchronized (time bins).
+  if (pair_rebuild_requested_ || (rebalance_due_ && full_sync_) || numerics_.neighbour_skin <= 0.0) return true;
   const bool stale = pair_reference_.exceeded(store_.get<field::Position>(), store_.get<field::SmoothingLength>(),
                                               store_.n_owned(), kernel_.extent(), numerics_.neighbour_skin);
   return domain_.max(stale ? 1.0 : 0.0) > 0.0;
@@ -116,9 +131,12 @@ void Simulation::compute_derivatives() {
   const bool rebuild = pair_rebuild_due();
   if (rebuild) {
     domain_.wrap_periodic(store_);
-    if (rebalance_due_) domain_.balance(store_);
-    rebalance_due_ = false;
+    if (rebalance_due_ && full_sync_) {
+      domain_.balance(store_);
+      rebalance_due_ = false;
+    }
   }
+  const ActiveParticles active = all_active_ ? ActiveParticles{} : ActiveParticles{active_.data()};
   if (numerics_.density == DensityMode::summation) {
     prepare_pairs(rebuild);
     record_pair_counts(sum_density(store_, listed_pairs_, kernel_));
@@ -134,41 +152,38 @@ void Simulation::compute_derivatives() {
     prepare_pairs(rebuild);
   }
   if (has_solids_) {
-    record_pair_counts(solid::solid_derivatives(store_, listed_pairs_, kernel_, numerics_));
+    record_pair_counts(solid::solid_derivatives(store_, listed_pairs_, kernel_, numerics_, active));
     solid_rates();
   } else {
     if (numerics_.viscosity.reconstruction) {
       // The limiter compares both particles' slopes, so ghosts need their owners' gradients.
-      velocity_gradients(store_, listed_pairs_, kernel_);
+      velocity_gradients(store_, listed_pairs_, kernel_, active);
       domain_.update_ghosts<field::VelocityGradient>(store_);
     }
-    record_pair_counts(hydro_derivatives(store_, listed_pairs_, kernel_, numerics_.viscosity));
+    record_pair_counts(hydro_derivatives(store_, listed_pairs_, kernel_, numerics_.viscosity, active));
   }
   statistics_.ghosts = store_.n_ghost();
   statistics_.derivative_evaluations = 1;
   statistics_.pairs_rebuilt = rebuild;
 }
 
-double Simulation::stable_time_step() const {
-  const std::size_t n = store_.n_owned();
+double Simulation::particle_time_step(std::size_t i) const {
   const auto& h = store_.get<field::SmoothingLength>();
   // Solids: the longitudinal speed c_l = sqrt((K + 4G/3)/rho) bounds the step.
   const auto& c = has_solids_ ? store_.get<field::LongitudinalSoundSpeed>() : store_.get<field::SoundSpeed>();
   const auto& a = store_.get<field::Acceleration>();
   const auto& divv = store_.get<field::VelocityDivergence>();
   const auto& visc = numerics_.viscosity;
-  const double dt = parallel_min(
-      n,
-      [&](std::size_t i) {
-        double dt_i = 1e300;
-        const double signal =
-            c[i] + 1.2 * (visc.linear * c[i] + visc.quadratic * h[i] * std::abs(std::min(0.0, divv[i])));
-        if (signal > 0.0) dt_i = std::min(dt_i, h[i] / signal);
-        const double accel = a[i].norm();
-        if (accel > 0.0) dt_i = std::min(dt_i, std::sqrt(h[i] / accel));
-        return dt_i;
-      },
-      1e300);
+  double dt_i = 1e300;
+  const double signal = c[i] + 1.2 * (visc.linear * c[i] + visc.quadratic * h[i] * std::abs(std::min(0.0, divv[i])));
+  if (signal > 0.0) dt_i = std::min(dt_i, h[i] / signal);
+  const double accel = a[i].norm();
+  if (accel > 0.0) dt_i = std::min(dt_i, std::sqrt(h[i] / accel));
+  return dt_i;
+}
+
+double Simulation::stable_time_step() const {
+  const double dt = parallel_min(store_.n_owned(), [&](std::size_t i) { return particle_time_step(i); }, 1e300);
   return numerics_.cfl * domain_.min(dt);
 }
 
@@ -196,6 +211,10 @@ void Simulation::initialise() {
     store_.get<field::SpecificEnergyHalf>()[i] = store_.get<field::SpecificEnergy>()[i];
     store_.get<field::DensityHalf>()[i] = store_.get<field::Density>()[i];
   }
+  // Time bins: every particle starts in bin 0 of a base step as long as the global step; the first
+  // base steps then grow by at most one bin per particle step (time_bins.cpp).
+  for (std::size_t i = 0; i < n; ++i) store_.get<field::TimeBin>()[i] = 0;
+  all_active_ = full_sync_ = true;
   compute_derivatives();
   dt_ = stable_time_step();
   largest_dt_ = dt_;
@@ -218,6 +237,14 @@ void Simulation::resume(const ClockState& clock) {
 }
 
 void Simulation::step() {
+  if (numerics_.time_bins.max_bins > 0) {
+    step_binned();
+  } else {
+    step_global();
+  }
+}
+
+void Simulation::step_global() {
   auto& x = store_.get<field::Position>();
   auto& v = store_.get<field::Velocity>();
   auto& u = store_.get<field::SpecificEnergy>();
@@ -276,6 +303,10 @@ void Simulation::step() {
   if (has_solids_) kick_solid_state(0.0, SolidUpdate::predict);
   update_material_state(Stage::committed);
   check_state();
+  statistics_.substeps = 1;
+  statistics_.particle_updates = store_.n_owned();
+  statistics_.total_particle_updates += store_.n_owned();
+  ++statistics_.total_substeps;
 
   const double proposed = stable_time_step();
   dt_ = std::min(proposed, numerics_.max_dt_growth * dt);

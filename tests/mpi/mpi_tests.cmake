@@ -9,4 +9,9 @@ add_test(NAME "mpi: noh on 1 and 2 ranks agree to round-off"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/compare_ranks.sh $<TARGET_FILE:deflect> noh 16 1e-9)
 set_tests_properties("mpi: sedov on 1 and 2 ranks agree to round-off" "mpi: sod on 1 and 2 ranks agree to round-off"
                      "mpi: noh on 1 and 2 ranks agree to round-off" PROPERTIES TIMEOUT 300)
+# Individual time steps: bins, sync points and the neighbour limiter decided the same on 2 ranks.
+add_test(NAME "mpi: sedov with time bins on 1 and 2 ranks agree to round-off"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/compare_ranks.sh $<TARGET_FILE:deflect> sedov 16 1e-9
+                 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/sedov_time_bins.json)
+set_tests_properties("mpi: sedov with time bins on 1 and 2 ranks agree to round-off" PROPERTIES TIMEOUT 300)
 include(${CMAKE_CURRENT_SOURCE_DIR}/mpi/solid_tests.cmake)

@@ -280,6 +280,10 @@ SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
 
   const std::int64_t particles =
       collective_state_ok ? simulation.domain().sum(static_cast<std::int64_t>(simulation.particles().n_owned())) : -1;
+  // Owned particles updated over the run (this session of it, since the start or the restart):
+  // steps x particles without time bins, the active ones summed over sub-steps with them.
+  const double particle_updates =
+      collective_state_ok ? simulation.domain().sum(static_cast<double>(simulation.statistics().total_particle_updates)) : -1.0;
   nlohmann::json result = {
       {"status", status_name(status)},
       {"reason", reason},
@@ -289,6 +293,8 @@ SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
       {"ranks", size},
       {"threads", max_threads()},
       {"steps", simulation.step_count()},
+      {"substeps", simulation.statistics().total_substeps},
+      {"particle_updates", particle_updates >= 0 ? nlohmann::json(particle_updates) : nlohmann::json(nullptr)},
       {"restarts", loop.restarts},
       {"problem", problem->name()},
       {"measurements", loop.measurements},

@@ -60,7 +60,8 @@ constexpr double kSolidGradientMinDeterminant = 0.1;
 
 template <bool Correct, class W>
 PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::vector<pair::SolidSide>& sides,
-                       const std::vector<SymTensor>& artificial, const NumericsConfig& numerics, W) {
+                       const std::vector<SymTensor>& artificial, const NumericsConfig& numerics,
+                       ActiveParticles active, W) {
   const std::size_t n = store.n_owned();
   const auto& x = store.get<field::Position>();
   const auto& h = store.get<field::SmoothingLength>();
@@ -108,8 +109,9 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
       pair::subtract_outer(acc_j->gradient, si.volume, t.v_ij, grad_w);
       if constexpr (Correct) pair::subtract_outer(acc_j->correction, si.volume, g.r_ij, grad_w);
     }
-  });
+  }, active);
   parallel_for(n, [&](std::size_t i) {
+    if (!active(i)) return;
     const Sum& s = sums[i];
     a[i] = s.a;
     du[i] = s.du;
@@ -128,7 +130,8 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
 
 }  // namespace
 
-PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel, const NumericsConfig& numerics) {
+PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel, const NumericsConfig& numerics,
+                             ActiveParticles active) {
   const std::size_t n_all = store.size();
   const auto& v = store.get<field::Velocity>();
   const auto& m = store.get<field::Mass>();
@@ -160,8 +163,8 @@ PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const 
     if (use_artificial_stress) artificial[i] = artificial_stress(S[i], P[i], rho[i], as.epsilon);
   });
   return with_kernel(kernel.type(), [&](auto W) {
-    return numerics.correct_velocity_gradient ? solid_sweep<true>(store, pairs, sides, artificial, numerics, W)
-                                              : solid_sweep<false>(store, pairs, sides, artificial, numerics, W);
+    return numerics.correct_velocity_gradient ? solid_sweep<true>(store, pairs, sides, artificial, numerics, active, W)
+                                              : solid_sweep<false>(store, pairs, sides, artificial, numerics, active, W);
   });
 }
 

@@ -6,6 +6,7 @@
 #include "deflect/solver/materials/material.hpp"
 #include "deflect/solver/materials/stages.hpp"
 #include "deflect/solver/neighbours.hpp"
+#include "deflect/solver/pair_loop.hpp"
 #include "deflect/solver/particles.hpp"
 #include "deflect/solver/simulation.hpp"
 
@@ -27,8 +28,9 @@ using deflect::solver::von_mises;
 /// momentum and total energy are conserved by the semi-discrete equations.
 /// Reads position, velocity, mass, h, density, pressure, sound speed, deviatoric stress, damage
 /// (owned and ghosts); writes acceleration, energy rate, density rate, velocity divergence, max
-/// viscous signal and velocity gradient of owned particles.
+/// viscous signal and velocity gradient of owned particles (of the active ones only, when `active`
+/// selects some).
 PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
-                             const NumericsConfig& numerics);
+                             const NumericsConfig& numerics, ActiveParticles active = {});
 
 }  // namespace deflect::solver::solid

@@ -157,7 +157,16 @@ void run_and_measure(Simulation& simulation, double t_end, const ProblemContext&
   metrics["wall_seconds"] = wall;
   metrics["derivative_evaluations_per_step"] = 1;
   metrics["mean_neighbours"] = steps > 0 ? total_pairs / (static_cast<double>(steps) * n_total) : 0.0;
-  metrics["particle_updates_per_second"] = wall > 0 ? static_cast<double>(particle_steps) / wall : 0.0;
+  // With time bins a step updates only its active particles: count those.
+  const double updates = simulation.domain().sum(static_cast<double>(simulation.statistics().total_particle_updates));
+  if (simulation.numerics().time_bins.max_bins > 0) {
+    metrics["particle_updates"] = updates;
+    metrics["substeps"] = simulation.statistics().total_substeps;
+    metrics["woken_particles"] = simulation.domain().sum(static_cast<double>(simulation.statistics().woken));
+    metrics["bins_over_cfl"] = simulation.domain().sum(static_cast<double>(simulation.statistics().bins_over_cfl));
+  }
+  metrics["particle_updates_per_second"] =
+      wall > 0 ? (simulation.numerics().time_bins.max_bins > 0 ? updates : static_cast<double>(particle_steps)) / wall : 0.0;
   metrics["energy_rel_drift"] = (after.total_energy() - before.total_energy()) / before.total_energy();
   metrics["momentum_rel_drift"] = (after.momentum - before.momentum).norm() / std::max(momentum_scale, 1e-300);
   metrics["mass_rel_drift"] = (after.mass - before.mass) / before.mass;

@@ -44,7 +44,8 @@ struct ViscousTerm {
 ///   G_i = [sum_j V_j (v_j - v_i) (x) grad_i W_ij] [sum_j V_j (x_j - x_i) (x) grad_i W_ij]^-1, V_j = m_j/rho_j,
 /// exact for a linear velocity field (the uncorrected sum where the correction matrix is singular).
 /// Reads position, velocity, mass, h, density; writes VelocityGradient of owned particles.
-PairCounts velocity_gradients(ParticleStore& store, const PairList& pairs, const Kernel& kernel);
+PairCounts velocity_gradients(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
+                              ActiveParticles active = {});
 
 /// rho_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_i) for owned particles.
 /// Reads position, mass, smoothing length; writes density.
@@ -60,8 +61,9 @@ PairCounts sum_density(ParticleStore& store, const PairList& pairs, const Kernel
 /// Reads position, velocity, mass, h, density, pressure, sound speed (and specific energy when
 /// viscosity.conductivity is on); writes acceleration, energy rate, density rate, velocity divergence,
 /// max viscous signal of owned particles.
+/// With `active` selecting some particles, only theirs are written (individual time steps).
 PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
-                             const ViscosityParameters& viscosity);
+                             const ViscosityParameters& viscosity, ActiveParticles active = {});
 
 /// h_i = nodes_per_h (m_i / rho_i)^(1/3), changed by at most `max_ratio` per call, kept in
 /// [h_min, h_max]. Reads mass, density; writes smoothing length of owned particles.

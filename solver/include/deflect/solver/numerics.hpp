@@ -58,6 +58,13 @@ enum class StressRotation {
   none,     // dS/dt = 2 G dev(eps_dot): for comparison with codes that drop the rotation terms
 };
 
+/// Individual time steps (docs/solver.md, "Time bins"): each particle steps dt_base / 2^k with its
+/// own bin k in [0, max_bins]. 0 bins is the single global step of every particle.
+struct TimeBinParameters {
+  int max_bins = 0;      // [1] finest bin; 0 = one global time step
+  int limiter_bins = 1;  // [1] no particle more than this many bins coarser than a neighbour (docs/solver.md: 1 beats 2)
+};
+
 struct NumericsConfig {
   KernelType kernel = KernelType::cubic_spline;
   double nodes_per_h = 1.2;          // h = nodes_per_h * (m/rho)^(1/3); cubic: ~57 neighbours
@@ -81,6 +88,7 @@ struct NumericsConfig {
   // Continuity density of a solid-run particle is kept >= this fraction of its material's reference
   // density: a particle torn off at hypervelocity can otherwise integrate rho through zero.
   double min_density_fraction = 1e-3;
+  TimeBinParameters time_bins;
 };
 
 /// Reads {"kernel", "nodes_per_h", "density", "cfl", "viscosity": {"linear","quadratic"}, ...}.

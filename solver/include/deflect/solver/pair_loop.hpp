@@ -44,6 +44,16 @@ enum class Cutoff {
   either,     // r < extent * max(h_i, h_j): every listed pair (gather sums with W(r, h_i), W(r, h_j))
 };
 
+/// Which owned particles a sweep updates. Default: all of them. With individual time steps
+/// (time_bins.hpp) only the active particles: a pair is visited when an owned member is active,
+/// and only active members receive their side of it. Ghosts never receive anything, so their
+/// activity does not matter: the rank that owns a ghost's original visits the mirrored pair.
+struct ActiveParticles {
+  const std::uint8_t* flag = nullptr;  // per owned particle, 1 = active; nullptr = all active
+  bool all() const { return flag == nullptr; }
+  bool operator()(std::size_t i) const { return flag == nullptr || flag[i] != 0; }
+};
+
 /// Per-thread accumulator buffers of one sweep, kept between calls (no allocation per step).
 /// `Acc` is default-constructible to the zero of its reduction and has merge(const Acc&).
 template <class Acc>
@@ -65,12 +75,13 @@ class PairAccumulators {
 
 /// Visits every listed pair inside the cut-off: fn(geometry, acc_i, acc_j) with acc_i (acc_j)
 /// the accumulator of i (j) if that particle is owned, else nullptr. Afterwards acc[i] holds each
-/// owned particle's merged sum. `extent` is the kernel support in units of h. The list may be a
-/// skin-enlarged (Verlet) list: pairs beyond the support are skipped here, at the cost of one
+/// owned particle's merged sum (only the active ones' sums when `active` selects some). `extent`
+/// is the kernel support in units of h. The list may be a skin-enlarged (Verlet) list: pairs beyond the support are skipped here, at the cost of one
 /// distance, rather than copied out by a separate filtering pass.
 template <Cutoff cutoff, class Acc, class PairFn>
 PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::span<const double> h,
-                         std::size_t n_owned, double extent, PairAccumulators<Acc>& acc, PairFn&& fn) {
+                         std::size_t n_owned, double extent, PairAccumulators<Acc>& acc, PairFn&& fn,
+                         ActiveParticles active = {}) {
   const std::size_t count = pairs.size();
   const int threads = threads_for(count, 8192);
   acc.prepare(threads);
@@ -88,14 +99,17 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
     for (std::size_t k = block.begin; k < block.end; ++k) {
       g.i = first[k];
       g.j = second[k];
+      const bool i_owned = g.i < n_owned && active(g.i);
+      const bool j_owned = g.j < n_owned && active(g.j);
+      if (!active.all() && !(i_owned || j_owned)) continue;  // no active member: nothing to update
       g.r_ij = x[g.i] - x[g.j];
       g.r2 = g.r_ij.squaredNorm();
       const double h_i = h[g.i], h_j = h[g.j];
       const double h_max = h_i > h_j ? h_i : h_j;
       const double reach = extent * h_max;
       if (g.r2 >= reach * reach) continue;  // outside both supports (the list's skin)
-      Acc* acc_i = g.i < n_owned ? out + g.i : nullptr;
-      Acc* acc_j = g.j < n_owned ? out + g.j : nullptr;
+      Acc* acc_i = i_owned ? out + g.i : nullptr;
+      Acc* acc_j = j_owned ? out + g.j : nullptr;
       ++seen.pairs;
       seen.owned_links += (acc_i != nullptr) + (acc_j != nullptr);
       g.h_ij = 0.5 * (h_i + h_j);

@@ -56,7 +56,8 @@ DEFLECT_FIELD(SoundSpeed, double, "sound_speed", "m/s", role::ghost | role::outp
 DEFLECT_FIELD(Acceleration, Vec3, "acceleration", "m/s^2", role::state);
 DEFLECT_FIELD(EnergyRate, double, "specific_energy_rate", "W/kg", role::state);
 DEFLECT_FIELD(DensityRate, double, "density_rate", "kg/m^3/s", role::state);
-DEFLECT_FIELD(VelocityDivergence, double, "velocity_divergence", "1/s", role::output);
+// Part of the state: a particle's own time step (time bins) is planned from it at the next step.
+DEFLECT_FIELD(VelocityDivergence, double, "velocity_divergence", "1/s", role::state | role::output);
 DEFLECT_FIELD(MaxViscousSignal, double, "max_viscous_mu", "m/s", 0u);
 // Solid mechanics (used by the strength, damage and porosity packages; docs/solid.md).
 // Strength: the deviatoric stress S is integrated with the Jaumann rate like u and rho (its kick
@@ -88,6 +89,11 @@ DEFLECT_FIELD(VolumetricStrain, double, "volumetric_strain", "1", role::state | 
 DEFLECT_FIELD(VolumetricStrainHalf, double, "volumetric_strain_half", "1", role::state);
 DEFLECT_FIELD(VolumetricStrainRate, double, "volumetric_strain_rate", "1/s", role::state);
 DEFLECT_FIELD(MinVolumetricStrain, double, "min_volumetric_strain", "1", role::state);
+// Individual time steps (time bins): the bin k of a particle's step dt_base / 2^k, and where its
+// current step starts and ends on the integer time line of the base step (ticks of dt_base / 2^max_bins).
+DEFLECT_FIELD(TimeBin, std::int32_t, "time_bin", "1", role::ghost | role::state);
+DEFLECT_FIELD(StepStartTick, std::int64_t, "step_start_tick", "1", role::migrate);
+DEFLECT_FIELD(StepEndTick, std::int64_t, "step_end_tick", "1", role::migrate);
 #undef DEFLECT_FIELD
 }  // namespace field
 
@@ -153,6 +159,7 @@ using ParticleStore = FieldStore<
     field::CrackFractionHalf, field::CrackFractionRate, field::ActivationStrainTensor,
     field::ActivationStrainTensorHalf, field::ActivationStrainTensorRate, field::WeakestFlawStrain,
     field::FlawVolume, field::Distension, field::VolumetricStrain, field::VolumetricStrainHalf,
-    field::VolumetricStrainRate, field::MinVolumetricStrain>;
+    field::VolumetricStrainRate, field::MinVolumetricStrain, field::TimeBin, field::StepStartTick,
+    field::StepEndTick>;
 
 }  // namespace deflect::solver

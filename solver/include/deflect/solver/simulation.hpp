@@ -40,12 +40,20 @@ struct StepStatistics {
   int derivative_evaluations = 0;  // per step
   long pair_rebuilds = 0;          // pair list + halo rebuilds since initialise()/resume()
   bool pairs_rebuilt = false;      // whether the last derivative evaluation rebuilt them
+  // Individual time steps (numerics.time_bins); without them one sub-step updates every particle.
+  long substeps = 0;                // derivative evaluations (sync points) of the last step
+  std::size_t particle_updates = 0; // owned particles updated over the last step (this rank)
+  int finest_bin = 0;               // finest bin in use during the last step (all ranks)
+  long woken = 0;                   // particles whose step the limiter cut short (this rank, since initialise)
+  long bins_over_cfl = 0;           // steps clamped to the finest bin above their own limit (this rank)
+  std::uint64_t total_particle_updates = 0;  // owned particles updated since initialise()/resume() (this rank)
+  long total_substeps = 0;                   // sync points since initialise()/resume()
 };
 
 /// Everything besides the particle store that a checkpoint must carry to continue a run.
 struct ClockState {
   double time = 0.0;        // [s]
-  double dt = 0.0;          // [s] the next step's proposed dt
+  double dt = 0.0;          // [s] the next step's proposed dt (time bins: the last base step's length)
   double largest_dt = 0.0;  // [s] for the dt-collapse check
   long step = 0;
 };
@@ -64,7 +72,9 @@ class Simulation {
   /// matching clock(). Partitions and re-evaluates the derived fields; no derivative evaluation.
   void resume(const ClockState& clock);
   ClockState clock() const { return {time_, dt_, largest_dt_, step_}; }
-  /// One kick–drift–kick step with one derivative evaluation.
+  /// One kick–drift–kick step with one derivative evaluation; with time bins, one base step:
+  /// every particle advances by it in its own power-of-two sub-steps, and all are synchronized
+  /// at its end (docs/solver.md, "Time bins").
   void step();
   /// Makes the next derivative evaluation re-partition and rebuild the pair list and halo, as
   /// the first one after resume() does: called right after a checkpoint is written, it gives
@@ -90,6 +100,14 @@ class Simulation {
 
  private:
   enum class Stage { predicted, committed };
+  void step_global();
+  // Time bins (time_bins.cpp).
+  void step_binned();
+  void plan_base_step();
+  void reschedule_active(std::int64_t now);
+  void limit_bins_by_neighbours(std::int64_t now, bool at_base_start);
+  double time_at_tick(std::int64_t tick) const;
+  double particle_time_step(std::size_t i) const;  // this particle's own stable step [s], before the CFL factor
   void compute_derivatives();
   /// Whether the pair list must be rebuilt now (collective: one reduction, every rank agrees).
   bool pair_rebuild_due() const;
@@ -105,6 +123,7 @@ class Simulation {
   /// history -> EOS at the matrix density -> damage-modified pressure -> P/alpha -> strength limit.
   /// `committed` (end of step) also accumulates plastic strain and the compaction history.
   void update_material_state(Stage stage);
+  void select_active_members();
   void solid_rates();
   enum class SolidUpdate { kick, predict };
   void kick_solid_state(double half_dt, SolidUpdate update);
@@ -132,6 +151,14 @@ class Simulation {
   double largest_dt_ = 0.0;
   double next_stop_ = 1e300;
   long step_ = 0;
+  // Time bins: which owned particles end their sub-step now, per material group too; the base
+  // step's start and length on the integer time line. all_active_ holds for the global step.
+  std::vector<std::uint8_t> active_;
+  std::vector<std::vector<std::uint32_t>> active_members_;
+  bool all_active_ = true;
+  bool full_sync_ = true;
+  double base_time_ = 0.0;
+  double base_dt_ = 0.0;
 };
 
 }  // namespace deflect::solver

@@ -1,0 +1,310 @@
+// Individual time steps: power-of-two time bins inside a base step (docs/solver.md, "Time bins").
+//
+// A base step of length T is an integer time line of 2^B ticks (B = numerics.time_bins.max_bins).
+// A particle in bin k steps T / 2^k, i.e. 2^(B-k) ticks, on steps that start on multiples of that
+// many ticks, so every particle is synchronized at the base step's end. Each particle integrates
+// its own kick-drift-kick: at the start of its step the opening half kick with its rates, at its
+// end the rates at the sync point and the closing half kick. At every sync point all particles are
+// drifted, the inactive ones' state (v, u, rho, S, damage, strains) is predicted from their last
+// rates, the material state of all is re-evaluated there (EOS, yield), and only the active
+// particles' derivatives are evaluated: the pair sweeps visit the pairs with an active member.
+//
+// Bins change only at a particle's own sync points: down at once, up by at most one bin and only
+// where the new, longer step stays aligned. The neighbour limiter keeps every particle at most
+// `limiter_bins` bins coarser than any neighbour inside its support; a particle whose neighbour
+// drops to a much finer bin (a shock arriving) has its own step cut short and ends it at the next
+// tick of its new bin (Saitoh & Makino 2009; Durier & Dalla Vecchia 2012): its opening kick is
+// reduced to the shortened step, so its kicks stay consistent with the step it actually took.
+//
+// Everything here is a function of the particle state, the bins and the base step length, which
+// the checkpoint carries, so a restarted run repeats the uninterrupted one; every decision that
+// spans ranks (the next sync point, the finest bin) is one reduction that all ranks share.
+#include "deflect/solver/parallel.hpp"
+#include "deflect/solver/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace deflect::solver {
+
+namespace {
+
+std::int64_t ticks_of_bin(int bin, int max_bins) { return std::int64_t{1} << (max_bins - bin); }
+
+/// The coarsest bin whose step base_dt / 2^k does not exceed `allowed`; max_bins when none fits.
+int bin_for(double allowed, double base_dt, int max_bins) {
+  int k = 0;
+  double step = base_dt;
+  while (k < max_bins && step > allowed) {
+    step *= 0.5;
+    ++k;
+  }
+  return k;
+}
+
+/// The running (half-step) state of one particle and the state the next evaluation sees, with
+/// the same clamps as the global step (density floor, damage <= 1).
+struct HalfState {
+  ParticleStore& store;
+  bool integrate_density;
+  bool solids;
+  const std::vector<double>& density_floor;
+
+  /// running += dt_half * rate
+  void kick(std::size_t i, double dt_half) const {
+    auto& v_half = store.get<field::VelocityHalf>()[i];
+    v_half = v_half + dt_half * store.get<field::Acceleration>()[i];
+    store.get<field::SpecificEnergyHalf>()[i] += dt_half * store.get<field::EnergyRate>()[i];
+    if (integrate_density) {
+      double& rho_half = store.get<field::DensityHalf>()[i];
+      rho_half = rho_half + dt_half * store.get<field::DensityRate>()[i];
+      if (solids) rho_half = std::max(rho_half, density_floor[store.get<field::MaterialId>()[i]]);
+    }
+    if (!solids) return;
+    auto& S_half = store.get<field::DeviatoricStressHalf>()[i];
+    auto& E_half = store.get<field::ActivationStrainTensorHalf>()[i];
+    const auto& S_rate = store.get<field::DeviatoricStressRate>()[i];
+    const auto& E_rate = store.get<field::ActivationStrainTensorRate>()[i];
+    for (int c = 0; c < 6; ++c) {
+      S_half[c] = S_half[c] + dt_half * S_rate[c];
+      E_half[c] = E_half[c] + dt_half * E_rate[c];
+    }
+    double& s_half = store.get<field::CrackFractionHalf>()[i];
+    s_half = std::min(1.0, s_half + dt_half * store.get<field::CrackFractionRate>()[i]);
+    store.get<field::VolumetricStrainHalf>()[i] += dt_half * store.get<field::VolumetricStrainRate>()[i];
+  }
+
+  /// state = running + dt * rate (dt = 0: the corrected end-of-step state)
+  void predict(std::size_t i, double dt) const {
+    store.get<field::Velocity>()[i] = store.get<field::VelocityHalf>()[i] + dt * store.get<field::Acceleration>()[i];
+    store.get<field::SpecificEnergy>()[i] = store.get<field::SpecificEnergyHalf>()[i] + dt * store.get<field::EnergyRate>()[i];
+    if (integrate_density) {
+      double rho = store.get<field::DensityHalf>()[i] + dt * store.get<field::DensityRate>()[i];
+      if (solids) rho = std::max(rho, density_floor[store.get<field::MaterialId>()[i]]);
+      store.get<field::Density>()[i] = rho;
+    }
+    if (!solids) return;
+    auto& S = store.get<field::DeviatoricStress>()[i];
+    auto& E = store.get<field::ActivationStrainTensor>()[i];
+    const auto& S_half = store.get<field::DeviatoricStressHalf>()[i];
+    const auto& E_half = store.get<field::ActivationStrainTensorHalf>()[i];
+    const auto& S_rate = store.get<field::DeviatoricStressRate>()[i];
+    const auto& E_rate = store.get<field::ActivationStrainTensorRate>()[i];
+    for (int c = 0; c < 6; ++c) {
+      S[c] = S_half[c] + dt * S_rate[c];
+      E[c] = E_half[c] + dt * E_rate[c];
+    }
+    store.get<field::CrackFraction>()[i] =
+        std::min(1.0, store.get<field::CrackFractionHalf>()[i] + dt * store.get<field::CrackFractionRate>()[i]);
+    store.get<field::VolumetricStrain>()[i] =
+        store.get<field::VolumetricStrainHalf>()[i] + dt * store.get<field::VolumetricStrainRate>()[i];
+  }
+};
+
+}  // namespace
+
+double Simulation::time_at_tick(std::int64_t tick) const {
+  const std::int64_t ticks = std::int64_t{1} << numerics_.time_bins.max_bins;
+  // The base step ends exactly where it was planned to, so stops (t_end) land on the time line.
+  if (tick >= ticks) return base_time_ + base_dt_;
+  return base_time_ + base_dt_ * (static_cast<double>(tick) / static_cast<double>(ticks));
+}
+
+void Simulation::plan_base_step() {
+  const int max_bins = numerics_.time_bins.max_bins;
+  const std::size_t n = store_.n_owned();
+  auto& bin = store_.get<field::TimeBin>();
+  auto& allowed = thread_scratch<std::vector<double>>();
+  allowed.resize(n);
+  // Each particle's own limit, and at most twice its last step (one bin up).
+  parallel_for(n, [&](std::size_t i) {
+    allowed[i] = std::min(numerics_.cfl * particle_time_step(i), 2.0 * std::ldexp(dt_, -bin[i]));
+  });
+  double local_min = 1e300, local_max = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    local_min = std::min(local_min, allowed[i]);
+    local_max = std::max(local_max, allowed[i]);
+  }
+  const double finest = domain_.min(local_min);
+  const double coarsest = domain_.max(local_max);
+  largest_dt_ = std::max(largest_dt_, finest);
+  if (finest < numerics_.dt_collapse_ratio * largest_dt_) {
+    std::ostringstream message;
+    message << "time step collapsed at step " << step_ << ", t = " << time_ << " s: the finest particle step " << finest
+            << " s is below " << numerics_.dt_collapse_ratio << " x the largest so far (" << largest_dt_ << " s)";
+    throw SimulationError(message.str());
+  }
+  // The base step: the coarsest particle's step, grown by at most max_dt_growth, short enough that
+  // the finest particle sits one bin above the finest bin (room to halve its step mid-way), and
+  // landing on the next stop.
+  base_dt_ = std::min({coarsest, numerics_.max_dt_growth * dt_, std::ldexp(finest, max_bins - 1), next_stop_ - time_});
+  base_time_ = time_;
+  for (std::size_t i = 0; i < n; ++i) {
+    bin[i] = bin_for(allowed[i], base_dt_, max_bins);
+    if (std::ldexp(base_dt_, -bin[i]) > allowed[i] * (1.0 + 1e-12)) ++statistics_.bins_over_cfl;
+  }
+  // The limiter needs the pairs of the synchronized state. A rebuild that is due anyway (after a
+  // checkpoint or a resume, which request one) happens here, the same in both runs; the bins
+  // travel with the particles if it re-partitions.
+  if (pair_rebuild_requested_) {
+    domain_.wrap_periodic(store_);
+    if (rebalance_due_) {
+      domain_.balance(store_);
+      rebalance_due_ = false;
+    }
+    build_pairs();
+  }
+  limit_bins_by_neighbours(0, true);
+  const std::size_t n_now = store_.n_owned();
+  auto& start = store_.get<field::StepStartTick>();
+  auto& end = store_.get<field::StepEndTick>();
+  for (std::size_t i = 0; i < n_now; ++i) {
+    start[i] = 0;
+    end[i] = ticks_of_bin(bin[i], max_bins);
+  }
+}
+
+void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) {
+  const int max_bins = numerics_.time_bins.max_bins;
+  const int limit = numerics_.time_bins.limiter_bins;
+  const std::size_t n = store_.n_owned();
+  auto& bin = store_.get<field::TimeBin>();
+  domain_.update_ghosts<field::TimeBin>(store_);
+  // The ghosts' velocities as the owners have them now (the active ones' corrected end-of-step velocity).
+  domain_.update_ghosts<field::Velocity>(store_);
+  const auto& x = store_.get<field::Position>();
+  const auto& v = store_.get<field::Velocity>();
+  const auto& h = store_.get<field::SmoothingLength>();
+  const double extent = kernel_.extent();
+  // The finest bin demanded by any neighbour that is inside the support, or will be before the
+  // coarser one's step ends at the pair's present closing speed: a particle must not sleep
+  // through the arrival of a fast neighbour (the impactor). A maximum: independent of the order.
+  auto& demanded = thread_scratch<std::vector<std::int32_t>>();
+  demanded.assign(n, 0);
+  for (std::size_t k = 0; k < listed_pairs_.size(); ++k) {
+    const std::uint32_t i = listed_pairs_.first[k], j = listed_pairs_.second[k];
+    const double reach = extent * std::max(h[i], h[j]);
+    const Vec3 r_ij = x[i] - x[j];
+    const double r = r_ij.norm();
+    const double closing_speed = r > 0.0 ? std::max(0.0, -(v[i] - v[j]).dot(r_ij) / r) : 0.0;
+    const double coarser_step = std::ldexp(base_dt_, -std::min(bin[i], bin[j]));
+    if (r - closing_speed * coarser_step >= reach) continue;
+    if (i < n) demanded[i] = std::max(demanded[i], bin[j] - limit);
+    if (j < n) demanded[j] = std::max(demanded[j], bin[i] - limit);
+  }
+  auto& end = store_.get<field::StepEndTick>();
+  const double tick = std::ldexp(base_dt_, -max_bins);
+  const HalfState half{store_, numerics_.density == DensityMode::continuity, has_solids_, density_floor_};
+  for (std::size_t i = 0; i < n; ++i) {
+    const int wanted = std::min(demanded[i], max_bins);
+    if (wanted <= bin[i]) continue;
+    if (!at_base_start && !active_[i]) {
+      // Asleep in a coarse step while a neighbour now steps much finer: end the step at the next
+      // tick of the finer bin, and take back the part of the opening kick beyond it.
+      const std::int64_t step = ticks_of_bin(wanted, max_bins);
+      const std::int64_t new_end = (now / step + 1) * step;
+      if (new_end < end[i]) {
+        half.kick(i, -0.5 * static_cast<double>(end[i] - new_end) * tick);
+        end[i] = new_end;
+        ++statistics_.woken;
+      }
+    }
+    bin[i] = wanted;
+  }
+  domain_.update_ghosts<field::TimeBin>(store_);
+}
+
+void Simulation::reschedule_active(std::int64_t now) {
+  const int max_bins = numerics_.time_bins.max_bins;
+  const std::size_t n = store_.n_owned();
+  auto& bin = store_.get<field::TimeBin>();
+  auto& start = store_.get<field::StepStartTick>();
+  auto& end = store_.get<field::StepEndTick>();
+  const double tick = std::ldexp(base_dt_, -max_bins);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!active_[i]) continue;
+    const double last = static_cast<double>(end[i] - start[i]) * tick;
+    const double allowed = std::min(numerics_.cfl * particle_time_step(i), 2.0 * last);
+    int k = bin_for(allowed, base_dt_, max_bins);
+    if (std::ldexp(base_dt_, -k) > allowed * (1.0 + 1e-12)) ++statistics_.bins_over_cfl;
+    // A longer step must start on a multiple of its length (finer ones always do).
+    while (now % ticks_of_bin(k, max_bins) != 0) ++k;
+    bin[i] = k;
+  }
+  limit_bins_by_neighbours(now, false);
+  const HalfState half{store_, numerics_.density == DensityMode::continuity, has_solids_, density_floor_};
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!active_[i]) continue;
+    start[i] = now;
+    end[i] = now + ticks_of_bin(bin[i], max_bins);
+    half.kick(i, 0.5 * static_cast<double>(end[i] - start[i]) * tick);
+  }
+}
+
+void Simulation::step_binned() {
+  const int max_bins = numerics_.time_bins.max_bins;
+  const std::int64_t ticks = std::int64_t{1} << max_bins;
+  if ((step_ + 1) % numerics_.rebalance_interval == 0) rebalance_due_ = true;
+  all_active_ = full_sync_ = true;
+  plan_base_step();
+  const double tick = std::ldexp(base_dt_, -max_bins);
+  const HalfState half{store_, numerics_.density == DensityMode::continuity, has_solids_, density_floor_};
+  auto& x = store_.get<field::Position>();
+  const auto& v_half = store_.get<field::VelocityHalf>();
+  const auto& start = store_.get<field::StepStartTick>();
+  const auto& end = store_.get<field::StepEndTick>();
+  const auto& bin = store_.get<field::TimeBin>();
+  auto half_length = [&](std::size_t i) { return 0.5 * static_cast<double>(end[i] - start[i]) * tick; };
+
+  parallel_for(store_.n_owned(), [&](std::size_t i) { half.kick(i, half_length(i)); });
+  statistics_.substeps = 0;
+  statistics_.particle_updates = 0;
+  int finest_bin = 0;
+  std::int64_t now = 0;
+  while (now < ticks) {
+    std::int64_t local_next = ticks;
+    for (std::size_t i = 0; i < store_.n_owned(); ++i) local_next = std::min(local_next, end[i]);
+    // Tick counts up to 2^20 are exact in a double.
+    const auto next = static_cast<std::int64_t>(domain_.min(static_cast<double>(local_next)));
+    const double drift = time_at_tick(next) - time_at_tick(now);
+    // Drift everyone; predict every particle's state to the sync point from its last rates.
+    parallel_for(store_.n_owned(), [&](std::size_t i) {
+      x[i] += drift * v_half[i];
+      half.predict(i, static_cast<double>(next - start[i]) * tick - half_length(i));
+    });
+    time_ = time_at_tick(next);
+    const std::size_t n = store_.n_owned();
+    active_.resize(n);
+    std::size_t active_count = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      active_[i] = end[i] == next;
+      active_count += active_[i];
+      finest_bin = std::max(finest_bin, static_cast<int>(bin[i]));
+    }
+    full_sync_ = next == ticks;
+    all_active_ = full_sync_;  // every step ends at the base step's end
+    compute_derivatives();
+    // A rebalance at the full sync may have moved particles: the flags follow the store.
+    const std::size_t n_now = store_.n_owned();
+    parallel_for(n_now, [&](std::size_t i) {
+      if (!all_active_ && !active_[i]) return;
+      half.kick(i, half_length(i));
+      half.predict(i, 0.0);
+    });
+    update_material_state(Stage::committed);
+    check_state();
+    ++statistics_.substeps;
+    ++statistics_.total_substeps;
+    statistics_.particle_updates += all_active_ ? n_now : active_count;
+    statistics_.total_particle_updates += all_active_ ? n_now : active_count;
+    if (next < ticks) reschedule_active(next);
+    now = next;
+  }
+  all_active_ = full_sync_ = true;
+  ++step_;
+  dt_ = base_dt_;
+  statistics_.finest_bin = static_cast<int>(domain_.max(static_cast<double>(finest_bin)));
+}
+
+}  // namespace deflect::solver
