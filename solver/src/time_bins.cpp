@@ -23,6 +23,7 @@
 #include "deflect/solver/simulation.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 
@@ -182,16 +183,23 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
   // through the arrival of a fast neighbour (the impactor). A maximum: independent of the order.
   auto& demanded = thread_scratch<std::vector<std::int32_t>>();
   demanded.assign(n, 0);
+  std::array<double, 32> step_of_bin{};
+  for (int k = 0; k <= max_bins; ++k) step_of_bin[static_cast<std::size_t>(k)] = std::ldexp(base_dt_, -k);
   for (std::size_t k = 0; k < listed_pairs_.size(); ++k) {
     const std::uint32_t i = listed_pairs_.first[k], j = listed_pairs_.second[k];
+    const int bin_i = bin[i], bin_j = bin[j];
+    // Most pairs are within the limit already, whatever their distance: decided without geometry.
+    const bool i_too_coarse = i < n && bin_j - limit > std::max(bin_i, demanded[i]);
+    const bool j_too_coarse = j < n && bin_i - limit > std::max(bin_j, demanded[j]);
+    if (!i_too_coarse && !j_too_coarse) continue;
     const double reach = extent * std::max(h[i], h[j]);
     const Vec3 r_ij = x[i] - x[j];
     const double r = r_ij.norm();
     const double closing_speed = r > 0.0 ? std::max(0.0, -(v[i] - v[j]).dot(r_ij) / r) : 0.0;
-    const double coarser_step = std::ldexp(base_dt_, -std::min(bin[i], bin[j]));
+    const double coarser_step = step_of_bin[static_cast<std::size_t>(std::min(bin_i, bin_j))];
     if (r - closing_speed * coarser_step >= reach) continue;
-    if (i < n) demanded[i] = std::max(demanded[i], bin[j] - limit);
-    if (j < n) demanded[j] = std::max(demanded[j], bin[i] - limit);
+    if (i_too_coarse) demanded[i] = bin_j - limit;
+    if (j_too_coarse) demanded[j] = bin_i - limit;
   }
   auto& end = store_.get<field::StepEndTick>();
   const double tick = std::ldexp(base_dt_, -max_bins);
