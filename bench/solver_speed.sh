@@ -8,13 +8,13 @@
 #   BASE=path/to/older/deflect   also times an older binary on the coarse inverse test (before/after
 #                                in the same run; an older binary without --threads runs 1x1 and 2x1 only)
 #   LMP=...                      LAMMPS with MACHDYN and SPH (default: bench/peers/build-lammps-machdyn.sh's)
-#   PARTS="impact3d shock3d coarse sedov"   which parts to run
+#   PARTS="impact3d shock3d coarse sedov bins"   which parts to run (bins: bench/time_bins.sh)
 #   REPEAT=3                     runs of each timing, interleaved; medians are shown (the machine is shared)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 deflect=${1:-build/deflect}
 base=${BASE:-}
-parts=${PARTS:-"impact3d shock3d coarse sedov"}
+parts=${PARTS:-"impact3d shock3d coarse sedov bins"}
 repeat=${REPEAT:-3}
 PEERS_BUILD=${PEERS_BUILD:-/var/tmp/peers-build}
 LMP=${LMP:-$PEERS_BUILD/lammps-build/lmp_smd}
@@ -152,4 +152,8 @@ for layout, cores in (("1x1", 1), ("2x1", 2), ("1x2", 2)):
           f"{n * steps / wall / cores:.3g} per core, parallel efficiency {serial / (wall * cores):.2f} "
           f"(median of {len(walls)}: {walls[0]:.2f}-{walls[-1]:.2f} s)")
 PY
+fi
+
+if [[ " $parts " == *" bins "* ]]; then
+  REPEAT=$repeat bench/time_bins.sh "$deflect"
 fi
