@@ -94,7 +94,7 @@ PairCounts velocity_gradients(ParticleStore& store, const PairList& pairs, const
 }
 
 PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
-                             const ViscosityParameters& viscosity, ActiveParticles active) {
+                             const ViscosityParameters& viscosity, ActiveParticles active, PairExchange* exchange) {
   const std::size_t n = store.n_owned();
   const std::size_t n_all = store.size();
   const auto& x = store.get<field::Position>();
@@ -130,6 +130,7 @@ PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const 
   });
 
   auto& sums = thread_scratch<PairAccumulators<GasSum>>();
+  if (exchange) exchange->prepare(pairs.size());
   PairCounts counts;
   with_kernel(kernel.type(), [&](auto W) {
     counts = for_each_pair<Cutoff::symmetric>(pairs, x, h, n, W.extent, sums, [&](const PairGeometry& g, GasSum* acc_i, GasSum* acc_j) __attribute__((always_inline)) {
@@ -137,6 +138,7 @@ PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const 
       const pair::GasSide& sj = sides[g.j];
       const Vec3 grad_w = g.r_ij * W.gradient_factor(g.r, g.h_ij);  // grad_i W_ij
       const pair::GasPairTerms t = pair::gas_pair(si, sj, g.r_ij, g.r2, g.r, g.h_ij, grad_w, viscosity);
+      if (exchange) exchange->record(g.k, -t.force_per_mass2, t.energy_i, t.energy_j);
       if (acc_i) {
         acc_i->a -= sj.m * t.force_per_mass2;
         acc_i->du += sj.m * t.energy_i;

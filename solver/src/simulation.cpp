@@ -120,7 +120,14 @@ void Simulation::build_pairs() {
 
 void Simulation::request_pair_rebuild() {
   pair_rebuild_requested_ = true;
-  rebalance_due_ = true;
+  if (numerics_.time_bins.max_bins > 0) {
+    // Between base steps every particle is synchronized: re-partition now, as resume() does, so a
+    // restarted run and the uninterrupted one hold their particles in the same order from here.
+    domain_.balance(store_);
+    rebalance_due_ = false;
+  } else {
+    rebalance_due_ = true;
+  }
 }
 
 void Simulation::compute_derivatives() {
@@ -136,7 +143,7 @@ void Simulation::compute_derivatives() {
       rebalance_due_ = false;
     }
   }
-  const ActiveParticles active = all_active_ ? ActiveParticles{} : ActiveParticles{active_.data()};
+  PairExchange* exchange = numerics_.time_bins.max_bins > 0 ? &pair_exchange_ : nullptr;
   if (numerics_.density == DensityMode::summation) {
     prepare_pairs(rebuild);
     record_pair_counts(sum_density(store_, listed_pairs_, kernel_));
@@ -151,8 +158,9 @@ void Simulation::compute_derivatives() {
     update_material_state(Stage::predicted);
     prepare_pairs(rebuild);
   }
+  const ActiveParticles active = all_active_ ? ActiveParticles{} : ActiveParticles{mark_active_ghosts()};
   if (has_solids_) {
-    record_pair_counts(solid::solid_derivatives(store_, listed_pairs_, kernel_, numerics_, active));
+    record_pair_counts(solid::solid_derivatives(store_, listed_pairs_, kernel_, numerics_, active, exchange));
     solid_rates();
   } else {
     if (numerics_.viscosity.reconstruction) {
@@ -160,7 +168,7 @@ void Simulation::compute_derivatives() {
       velocity_gradients(store_, listed_pairs_, kernel_, active);
       domain_.update_ghosts<field::VelocityGradient>(store_);
     }
-    record_pair_counts(hydro_derivatives(store_, listed_pairs_, kernel_, numerics_.viscosity, active));
+    record_pair_counts(hydro_derivatives(store_, listed_pairs_, kernel_, numerics_.viscosity, active, exchange));
   }
   statistics_.ghosts = store_.n_ghost();
   statistics_.derivative_evaluations = 1;
@@ -213,12 +221,19 @@ void Simulation::initialise() {
   }
   // Time bins: every particle starts in bin 0 of a base step as long as the global step; the first
   // base steps then grow by at most one bin per particle step (time_bins.cpp).
-  for (std::size_t i = 0; i < n; ++i) store_.get<field::TimeBin>()[i] = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    store_.get<field::TimeBin>()[i] = 0;
+    store_.get<field::PendingVelocity>()[i] = Vec3::Zero();
+    store_.get<field::PendingEnergy>()[i] = 0.0;
+    store_.get<field::OwnAcceleration>()[i] = Vec3::Zero();
+    store_.get<field::OwnEnergyRate>()[i] = 0.0;
+  }
   all_active_ = full_sync_ = true;
   compute_derivatives();
   dt_ = stable_time_step();
   largest_dt_ = dt_;
   check_state();
+  if (numerics_.time_bins.max_bins > 0) open_first_base_step();
 }
 
 void Simulation::resume(const ClockState& clock) {

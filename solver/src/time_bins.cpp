@@ -2,22 +2,28 @@
 //
 // A base step of length T is an integer time line of 2^B ticks (B = numerics.time_bins.max_bins).
 // A particle in bin k steps T / 2^k, i.e. 2^(B-k) ticks, on steps that start on multiples of that
-// many ticks, so every particle is synchronized at the base step's end. Each particle integrates
-// its own kick-drift-kick: at the start of its step the opening half kick with its rates, at its
-// end the rates at the sync point and the closing half kick. At every sync point all particles are
-// drifted, the inactive ones' state (v, u, rho, S, damage, strains) is predicted from their last
-// rates, the material state of all is re-evaluated there (EOS, yield), and only the active
-// particles' derivatives are evaluated: the pair sweeps visit the pairs with an active member.
+// many ticks, so every particle is synchronized at the base step's end. At every sync point all
+// particles are drifted, the sleeping ones' state (v, u, rho, S, damage, strains) is predicted
+// from their last rates, the material state of all is re-evaluated there (EOS, yield), and the
+// pair sweeps visit only the pairs with a member at the sync point.
+//
+// Momentum and energy are exchanged pair by pair (PairExchange): a pair is integrated with the
+// steps of its finer member, whose sync points are the pair's. At each of them both members get
+// the pair's impulse at once - the closing half of the finer member's ending step plus the opening
+// half of its next one - so every impulse has its equal and opposite, and total momentum is kept
+// to round-off as with a global step. A particle's own kick-drift-kick covers the other state
+// (rho, S, damage, strains) with its own rates and steps.
 //
 // Bins change only at a particle's own sync points: down at once, up by at most one bin and only
 // where the new, longer step stays aligned. The neighbour limiter keeps every particle at most
-// `limiter_bins` bins coarser than any neighbour inside its support; a particle whose neighbour
-// drops to a much finer bin (a shock arriving) has its own step cut short and ends it at the next
-// tick of its new bin (Saitoh & Makino 2009; Durier & Dalla Vecchia 2012): its opening kick is
-// reduced to the shortened step, so its kicks stay consistent with the step it actually took.
+// `limiter_bins` bins coarser than a neighbour inside its support (or entering it before the
+// coarser one's step ends); a particle whose neighbour drops to a much finer bin (a shock arriving)
+// has its step cut short and ends it at the next tick of its new bin (Saitoh & Makino 2009; Durier
+// & Dalla Vecchia 2012).
 //
-// Everything here is a function of the particle state, the bins and the base step length, which
-// the checkpoint carries, so a restarted run repeats the uninterrupted one; every decision that
+// Everything here is a function of the particle state, the bins and the planned base step, which
+// the checkpoint carries (each base step is planned, and its opening impulses applied, at the end
+// of the previous one), so a restarted run repeats the uninterrupted one; every decision that
 // spans ranks (the next sync point, the finest bin) is one reduction that all ranks share.
 #include "deflect/solver/parallel.hpp"
 #include "deflect/solver/simulation.hpp"
@@ -25,11 +31,14 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace deflect::solver {
 
 namespace {
+
+constexpr double kNotAtSync = std::numeric_limits<double>::infinity();
 
 std::int64_t ticks_of_bin(int bin, int max_bins) { return std::int64_t{1} << (max_bins - bin); }
 
@@ -44,19 +53,17 @@ int bin_for(double allowed, double base_dt, int max_bins) {
   return k;
 }
 
-/// The running (half-step) state of one particle and the state the next evaluation sees, with
-/// the same clamps as the global step (density floor, damage <= 1).
+/// One particle's running (half-step) state and the state the next evaluation sees, with the
+/// same clamps as the global step (density floor, damage <= 1). Velocity and energy are kicked by
+/// the pair exchange, not here; they are predicted with the particle's own-pair rates.
 struct HalfState {
   ParticleStore& store;
   bool integrate_density;
   bool solids;
   const std::vector<double>& density_floor;
 
-  /// running += dt_half * rate
+  /// running += dt_half * rate, for everything but velocity and energy
   void kick(std::size_t i, double dt_half) const {
-    auto& v_half = store.get<field::VelocityHalf>()[i];
-    v_half = v_half + dt_half * store.get<field::Acceleration>()[i];
-    store.get<field::SpecificEnergyHalf>()[i] += dt_half * store.get<field::EnergyRate>()[i];
     if (integrate_density) {
       double& rho_half = store.get<field::DensityHalf>()[i];
       rho_half = rho_half + dt_half * store.get<field::DensityRate>()[i];
@@ -76,10 +83,15 @@ struct HalfState {
     store.get<field::VolumetricStrainHalf>()[i] += dt_half * store.get<field::VolumetricStrainRate>()[i];
   }
 
-  /// state = running + dt * rate (dt = 0: the corrected end-of-step state)
-  void predict(std::size_t i, double dt) const {
-    store.get<field::Velocity>()[i] = store.get<field::VelocityHalf>()[i] + dt * store.get<field::Acceleration>()[i];
-    store.get<field::SpecificEnergy>()[i] = store.get<field::SpecificEnergyHalf>()[i] + dt * store.get<field::EnergyRate>()[i];
+  /// state = running + dt * rate, plus the finer partners' pending halves; `end_of_step`: the
+  /// corrected end-of-step state (running state, every partner's closing kick received)
+  void predict(std::size_t i, double dt, bool end_of_step = false) const {
+    const double pending = end_of_step ? 0.0 : 1.0;
+    store.get<field::Velocity>()[i] = store.get<field::VelocityHalf>()[i] + dt * store.get<field::OwnAcceleration>()[i] +
+                                      pending * store.get<field::PendingVelocity>()[i];
+    store.get<field::SpecificEnergy>()[i] = store.get<field::SpecificEnergyHalf>()[i] +
+                                            dt * store.get<field::OwnEnergyRate>()[i] +
+                                            pending * store.get<field::PendingEnergy>()[i];
     if (integrate_density) {
       double rho = store.get<field::DensityHalf>()[i] + dt * store.get<field::DensityRate>()[i];
       if (solids) rho = std::max(rho, density_floor[store.get<field::MaterialId>()[i]]);
@@ -103,6 +115,13 @@ struct HalfState {
   }
 };
 
+/// What the pair exchange gives each owned particle at one sync point.
+struct Impulses {
+  std::vector<Vec3> closing_v, opening_v, pending_v;
+  std::vector<double> closing_u, opening_u, pending_u;
+  std::vector<std::uint8_t> touched;
+};
+
 }  // namespace
 
 double Simulation::time_at_tick(std::int64_t tick) const {
@@ -112,13 +131,22 @@ double Simulation::time_at_tick(std::int64_t tick) const {
   return base_time_ + base_dt_ * (static_cast<double>(tick) / static_cast<double>(ticks));
 }
 
+const std::uint8_t* Simulation::mark_active_ghosts() {
+  const std::size_t n = store_.n_owned();
+  active_.resize(store_.size());
+  const auto& end = store_.get<field::StepEndTick>();
+  for (std::size_t g = n; g < store_.size(); ++g) active_[g] = end[g] == sync_tick_;
+  return active_.data();
+}
+
 void Simulation::plan_base_step() {
   const int max_bins = numerics_.time_bins.max_bins;
   const std::size_t n = store_.n_owned();
   auto& bin = store_.get<field::TimeBin>();
   auto& allowed = thread_scratch<std::vector<double>>();
   allowed.resize(n);
-  // Each particle's own limit, and at most twice its last step (one bin up).
+  // Each particle's own limit, and at most twice its last step (one bin up). dt_ is the base step
+  // that just ended (after initialise: the global step).
   parallel_for(n, [&](std::size_t i) {
     allowed[i] = std::min(numerics_.cfl * particle_time_step(i), 2.0 * std::ldexp(dt_, -bin[i]));
   });
@@ -138,32 +166,20 @@ void Simulation::plan_base_step() {
   }
   // The base step: the coarsest particle's step, grown by at most max_dt_growth, short enough that
   // the finest particle sits one bin above the finest bin (room to halve its step mid-way), and
-  // landing on the next stop.
-  base_dt_ = std::min({coarsest, numerics_.max_dt_growth * dt_, std::ldexp(finest, max_bins - 1), next_stop_ - time_});
+  // landing on the next stop (a stop already reached does not bound it: a later run may go on).
+  base_dt_ = std::min({coarsest, numerics_.max_dt_growth * dt_, std::ldexp(finest, max_bins - 1)});
+  const double to_stop = next_stop_ - time_;
+  if (to_stop > 1e-12 * std::max(std::abs(time_), base_dt_)) base_dt_ = std::min(base_dt_, to_stop);
   base_time_ = time_;
   for (std::size_t i = 0; i < n; ++i) {
     bin[i] = bin_for(allowed[i], base_dt_, max_bins);
     if (std::ldexp(base_dt_, -bin[i]) > allowed[i] * (1.0 + 1e-12)) ++statistics_.bins_over_cfl;
   }
-  // The limiter needs the pairs of the synchronized state. A rebuild that is due anyway (after a
-  // checkpoint or a resume, which request one) happens here, the same in both runs; the bins
-  // travel with the particles if it re-partitions.
-  if (pair_rebuild_requested_) {
-    domain_.wrap_periodic(store_);
-    if (rebalance_due_) {
-      domain_.balance(store_);
-      rebalance_due_ = false;
-    }
-    build_pairs();
-  }
-  limit_bins_by_neighbours(0, true);
-  const std::size_t n_now = store_.n_owned();
   auto& start = store_.get<field::StepStartTick>();
   auto& end = store_.get<field::StepEndTick>();
-  for (std::size_t i = 0; i < n_now; ++i) {
-    start[i] = 0;
-    end[i] = ticks_of_bin(bin[i], max_bins);
-  }
+  for (std::size_t i = 0; i < n; ++i) start[i] = 0;
+  limit_bins_by_neighbours(0, true);
+  for (std::size_t i = 0; i < n; ++i) end[i] = ticks_of_bin(bin[i], max_bins);
 }
 
 void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) {
@@ -171,9 +187,8 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
   const int limit = numerics_.time_bins.limiter_bins;
   const std::size_t n = store_.n_owned();
   auto& bin = store_.get<field::TimeBin>();
-  domain_.update_ghosts<field::TimeBin>(store_);
-  // The ghosts' velocities as the owners have them now (the active ones' corrected end-of-step velocity).
-  domain_.update_ghosts<field::Velocity>(store_);
+  // The ghosts' bins and velocities as the owners have them now (the active ones' new bins).
+  domain_.update_ghosts<field::TimeBin, field::Velocity>(store_);
   const auto& x = store_.get<field::Position>();
   const auto& v = store_.get<field::Velocity>();
   const auto& h = store_.get<field::SmoothingLength>();
@@ -209,7 +224,9 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
     if (wanted <= bin[i]) continue;
     if (!at_base_start && !active_[i]) {
       // Asleep in a coarse step while a neighbour now steps much finer: end the step at the next
-      // tick of the finer bin, and take back the part of the opening kick beyond it.
+      // tick of the finer bin, and take back the part of its own opening kick beyond it. (Its
+      // velocity and energy were opened by the pair exchange and keep that opening: both members
+      // of each pair got it, so momentum stays exact.)
       const std::int64_t step = ticks_of_bin(wanted, max_bins);
       const std::int64_t new_end = (now / step + 1) * step;
       if (new_end < end[i]) {
@@ -220,7 +237,6 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
     }
     bin[i] = wanted;
   }
-  domain_.update_ghosts<field::TimeBin>(store_);
 }
 
 void Simulation::reschedule_active(std::int64_t now) {
@@ -241,36 +257,137 @@ void Simulation::reschedule_active(std::int64_t now) {
     bin[i] = k;
   }
   limit_bins_by_neighbours(now, false);
-  const HalfState half{store_, numerics_.density == DensityMode::continuity, has_solids_, density_floor_};
   for (std::size_t i = 0; i < n; ++i) {
     if (!active_[i]) continue;
     start[i] = now;
     end[i] = now + ticks_of_bin(bin[i], max_bins);
-    half.kick(i, 0.5 * static_cast<double>(end[i] - start[i]) * tick);
   }
+}
+
+void Simulation::exchange_pair_impulses(bool closing) {
+  // (The name's flag says whether this sync point closes steps: false only at the very start.)
+  const std::size_t n = store_.n_owned();
+  const auto& m = store_.get<field::Mass>();
+  const auto& closing_half = store_.get<field::ClosingHalfStep>();
+  const auto& opening_half = store_.get<field::OpeningHalfStep>();
+  auto& own_a = store_.get<field::OwnAcceleration>();
+  auto& own_du = store_.get<field::OwnEnergyRate>();
+  auto& impulses = thread_scratch<Impulses>();
+  impulses.closing_v.assign(n, Vec3::Zero());
+  impulses.opening_v.assign(n, Vec3::Zero());
+  impulses.closing_u.assign(n, 0.0);
+  impulses.opening_u.assign(n, 0.0);
+  impulses.pending_v.assign(n, Vec3::Zero());
+  impulses.pending_u.assign(n, 0.0);
+  impulses.touched.assign(n, 0);
+  const auto& visited = pair_exchange_.visited;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!all_active_ && !active_[i]) continue;
+    own_a[i] = Vec3::Zero();
+    own_du[i] = 0.0;
+  }
+  // One pass in list order: the sums do not depend on the thread count.
+  for (std::size_t k = 0; k < visited.size(); ++k) {
+    if (!visited[k]) continue;
+    const std::uint32_t i = listed_pairs_.first[k], j = listed_pairs_.second[k];
+    // The pair's half steps are those of its finer member: the smaller of the two (infinite for a
+    // member not at this sync point; at least one member is).
+    const double w_close = closing ? std::min(closing_half[i], closing_half[j]) : 0.0;
+    const double w_open = std::min(opening_half[i], opening_half[j]);
+    const Vec3& f = pair_exchange_.force[k];
+    if (i < n) {
+      impulses.closing_v[i] += (m[j] * w_close) * f;
+      impulses.opening_v[i] += (m[j] * w_open) * f;
+      impulses.closing_u[i] += m[j] * w_close * pair_exchange_.energy_i[k];
+      impulses.opening_u[i] += m[j] * w_open * pair_exchange_.energy_i[k];
+      impulses.touched[i] = 1;
+      if (opening_half[i] <= opening_half[j]) {  // i integrates this pair over its next step
+        own_a[i] += m[j] * f;
+        own_du[i] += m[j] * pair_exchange_.energy_i[k];
+      } else {
+        impulses.pending_v[i] += (m[j] * w_open) * f;
+        impulses.pending_u[i] += m[j] * w_open * pair_exchange_.energy_i[k];
+      }
+    }
+    if (j < n) {
+      impulses.closing_v[j] -= (m[i] * w_close) * f;
+      impulses.opening_v[j] -= (m[i] * w_open) * f;
+      impulses.closing_u[j] += m[i] * w_close * pair_exchange_.energy_j[k];
+      impulses.opening_u[j] += m[i] * w_open * pair_exchange_.energy_j[k];
+      impulses.touched[j] = 1;
+      if (opening_half[j] <= opening_half[i]) {
+        own_a[j] -= m[i] * f;
+        own_du[j] += m[i] * pair_exchange_.energy_j[k];
+      } else {
+        impulses.pending_v[j] -= (m[i] * w_open) * f;
+        impulses.pending_u[j] += m[i] * w_open * pair_exchange_.energy_j[k];
+      }
+    }
+  }
+  // A particle whose pairs were evaluated here gets the new pending halves; the others keep theirs
+  // (their finer partners' steps are still running).
+  auto& pending_v = store_.get<field::PendingVelocity>();
+  auto& pending_u = store_.get<field::PendingEnergy>();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!impulses.touched[i]) continue;
+    pending_v[i] = impulses.pending_v[i];
+    pending_u[i] = impulses.pending_u[i];
+  }
+}
+
+void Simulation::open_first_base_step() {
+  // After initialise(): every particle starts its first step; nothing closes.
+  plan_base_step();
+  const std::size_t n = store_.n_owned();
+  const double tick = std::ldexp(base_dt_, -numerics_.time_bins.max_bins);
+  const auto& end = store_.get<field::StepEndTick>();
+  auto& closing_half = store_.get<field::ClosingHalfStep>();
+  auto& opening_half = store_.get<field::OpeningHalfStep>();
+  for (std::size_t i = 0; i < n; ++i) {
+    closing_half[i] = 0.0;
+    opening_half[i] = 0.5 * static_cast<double>(end[i]) * tick;
+  }
+  domain_.update_ghosts<field::ClosingHalfStep, field::OpeningHalfStep>(store_);
+  exchange_pair_impulses(false);
+  const auto& impulses = thread_scratch<Impulses>();
+  const HalfState half{store_, numerics_.density == DensityMode::continuity, has_solids_, density_floor_};
+  auto& v_half = store_.get<field::VelocityHalf>();
+  auto& u_half = store_.get<field::SpecificEnergyHalf>();
+  parallel_for(n, [&](std::size_t i) {
+    v_half[i] += impulses.opening_v[i];
+    u_half[i] += impulses.opening_u[i];
+    half.kick(i, opening_half[i]);
+  });
+  dt_ = base_dt_;
 }
 
 void Simulation::step_binned() {
   const int max_bins = numerics_.time_bins.max_bins;
   const std::int64_t ticks = std::int64_t{1} << max_bins;
   if ((step_ + 1) % numerics_.rebalance_interval == 0) rebalance_due_ = true;
-  all_active_ = full_sync_ = true;
-  plan_base_step();
-  const double tick = std::ldexp(base_dt_, -max_bins);
+  // This base step was planned, and opened, at the end of the previous one (or by initialise()).
+  base_time_ = time_;
+  base_dt_ = dt_;
   const HalfState half{store_, numerics_.density == DensityMode::continuity, has_solids_, density_floor_};
   auto& x = store_.get<field::Position>();
-  const auto& v_half = store_.get<field::VelocityHalf>();
-  const auto& start = store_.get<field::StepStartTick>();
-  const auto& end = store_.get<field::StepEndTick>();
+  auto& v_half = store_.get<field::VelocityHalf>();
+  auto& u_half = store_.get<field::SpecificEnergyHalf>();
+  auto& start = store_.get<field::StepStartTick>();
+  auto& end = store_.get<field::StepEndTick>();
   const auto& bin = store_.get<field::TimeBin>();
-  auto half_length = [&](std::size_t i) { return 0.5 * static_cast<double>(end[i] - start[i]) * tick; };
+  auto& closing_half = store_.get<field::ClosingHalfStep>();
+  auto& opening_half = store_.get<field::OpeningHalfStep>();
+  for (std::size_t i = 0; i < store_.n_owned(); ++i) {
+    start[i] = 0;
+    end[i] = ticks_of_bin(bin[i], max_bins);
+  }
 
-  parallel_for(store_.n_owned(), [&](std::size_t i) { half.kick(i, half_length(i)); });
   statistics_.substeps = 0;
   statistics_.particle_updates = 0;
   int finest_bin = 0;
   std::int64_t now = 0;
   while (now < ticks) {
+    const double tick = std::ldexp(base_dt_, -max_bins);
     std::int64_t local_next = ticks;
     for (std::size_t i = 0; i < store_.n_owned(); ++i) local_next = std::min(local_next, end[i]);
     // Tick counts up to 2^20 are exact in a double.
@@ -279,13 +396,13 @@ void Simulation::step_binned() {
     // Drift everyone; predict every particle's state to the sync point from its last rates.
     parallel_for(store_.n_owned(), [&](std::size_t i) {
       x[i] += drift * v_half[i];
-      half.predict(i, static_cast<double>(next - start[i]) * tick - half_length(i));
+      half.predict(i, (static_cast<double>(next - start[i]) - 0.5 * static_cast<double>(end[i] - start[i])) * tick);
     });
     time_ = time_at_tick(next);
-    const std::size_t n = store_.n_owned();
-    active_.resize(n);
+    sync_tick_ = next;
     std::size_t active_count = 0;
-    for (std::size_t i = 0; i < n; ++i) {
+    active_.resize(store_.n_owned());
+    for (std::size_t i = 0; i < store_.n_owned(); ++i) {
       active_[i] = end[i] == next;
       active_count += active_[i];
       finest_bin = std::max(finest_bin, static_cast<int>(bin[i]));
@@ -293,22 +410,47 @@ void Simulation::step_binned() {
     full_sync_ = next == ticks;
     all_active_ = full_sync_;  // every step ends at the base step's end
     compute_derivatives();
-    // A rebalance at the full sync may have moved particles: the flags follow the store.
-    const std::size_t n_now = store_.n_owned();
-    parallel_for(n_now, [&](std::size_t i) {
-      if (!all_active_ && !active_[i]) return;
-      half.kick(i, half_length(i));
-      half.predict(i, 0.0);
+    // A rebalance at the full sync may have moved particles: everything below reads the store.
+    const std::size_t n = store_.n_owned();
+    if (all_active_) active_.assign(n, 1);
+    for (std::size_t i = 0; i < n; ++i)
+      closing_half[i] = active_[i] ? 0.5 * static_cast<double>(end[i] - start[i]) * tick : kNotAtSync;
+    if (full_sync_) {
+      // Plan the next base step now, so that a checkpoint written after this step holds it opened.
+      dt_ = base_dt_;
+      plan_base_step();
+    } else {
+      reschedule_active(next);
+    }
+    const double next_tick = std::ldexp(base_dt_, -max_bins);
+    for (std::size_t i = 0; i < n; ++i)
+      opening_half[i] = active_[i] ? 0.5 * static_cast<double>(end[i] - start[i]) * next_tick : kNotAtSync;
+    domain_.update_ghosts<field::ClosingHalfStep, field::OpeningHalfStep>(store_);
+    exchange_pair_impulses(true);
+    const auto& impulses = thread_scratch<Impulses>();
+    // Close: the pair impulses for everyone, the own kick of the particles at the sync point.
+    parallel_for(n, [&](std::size_t i) {
+      v_half[i] += impulses.closing_v[i];
+      u_half[i] += impulses.closing_u[i];
+      if (!active_[i]) return;
+      half.kick(i, closing_half[i]);
+      half.predict(i, 0.0, true);
     });
     update_material_state(Stage::committed);
     check_state();
+    // Open the next steps.
+    parallel_for(n, [&](std::size_t i) {
+      v_half[i] += impulses.opening_v[i];
+      u_half[i] += impulses.opening_u[i];
+      if (active_[i]) half.kick(i, opening_half[i]);
+    });
     ++statistics_.substeps;
     ++statistics_.total_substeps;
-    statistics_.particle_updates += all_active_ ? n_now : active_count;
-    statistics_.total_particle_updates += all_active_ ? n_now : active_count;
-    if (next < ticks) reschedule_active(next);
+    statistics_.particle_updates += full_sync_ ? n : active_count;
+    statistics_.total_particle_updates += full_sync_ ? n : active_count;
     now = next;
   }
+  // time_ is the end of this base step; base_time_ and base_dt_ already describe the next one.
   all_active_ = full_sync_ = true;
   ++step_;
   dt_ = base_dt_;

@@ -1,6 +1,6 @@
 // Individual time steps (numerics.time_bins) on the coarse inverse test, the graded impact target
-// they exist for: the same ΔV as the global step within a stated tolerance, the momentum and
-// energy drift beside the global step's, less work, and a restart from a cadence checkpoint that repeats the uninterrupted history bit for bit.
+// they exist for: the same ΔV as the global step within a stated tolerance, total momentum kept to
+// round-off, the energy drift beside the global step's, less work, and a restart from a cadence checkpoint that repeats the uninterrupted history bit for bit.
 #include "run_test_support.hpp"
 
 #include "deflect/solver/checkpoint.hpp"
@@ -85,14 +85,12 @@ TEST_CASE("time bins: the coarse inverse test keeps its answer and its momentum 
             << "x fewer), dV " << dv_binned << " m/s (relative difference " << dv_difference << "), momentum drift "
             << drift_binned.momentum << ", energy drift " << drift_binned.energy << "\n";
   CHECK(updates_global / updates_binned >= 4.0);
-  CHECK(dv_difference <= 0.005);
-  // The exchange between an active particle and a sleeping neighbour is not pairwise symmetric in
-  // time (each side integrates the pair force at its own sync points), so momentum is not kept to
-  // round-off as with the global step. Measured: 2.0e-3 of the impactor's momentum, almost all of
-  // it at the contact of the one-particle impactor. The goal of 1e-4 is NOT met (docs/solver.md,
-  // "Time bins"); this bound guards the measured value.
-  CHECK(drift_binned.momentum <= 3e-3);
-  CHECK(drift_binned.energy <= 5e-3);  // measured 2.0e-3; the global step's 3.3e-4
+  CHECK(dv_difference <= 1e-3);  // measured 3.6e-5
+  // Each pair's impulse goes to both members at once (the finer one's sync points): momentum is
+  // kept to round-off, as with the global step (the issue's bound was 1e-4 of the impactor's).
+  CHECK(drift_global.momentum <= 1e-12);
+  CHECK(drift_binned.momentum <= 1e-12);
+  CHECK(drift_binned.energy <= 5e-4);  // measured 1.1e-4; the global step's 3.3e-4
 }
 
 TEST_CASE("time bins: a restart from a cadence checkpoint repeats the uninterrupted history bit for bit",

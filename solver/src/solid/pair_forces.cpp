@@ -61,7 +61,7 @@ constexpr double kSolidGradientMinDeterminant = 0.1;
 template <bool Correct, class W>
 PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::vector<pair::SolidSide>& sides,
                        const std::vector<SymTensor>& artificial, const NumericsConfig& numerics,
-                       ActiveParticles active, W) {
+                       ActiveParticles active, PairExchange* exchange, W) {
   const std::size_t n = store.n_owned();
   const auto& x = store.get<field::Position>();
   const auto& h = store.get<field::SmoothingLength>();
@@ -78,6 +78,7 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
 
   using Sum = SolidSum<Correct>;
   auto& sums = thread_scratch<PairAccumulators<Sum>>();
+  if (exchange) exchange->prepare(pairs.size());
   const PairCounts counts = for_each_pair<Cutoff::symmetric>(
       pairs, x, h, n, W::extent, sums, [&](const PairGeometry& g, Sum* acc_i, Sum* acc_j) __attribute__((always_inline)) {
     const pair::SolidSide& si = sides[g.i];
@@ -93,6 +94,7 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
       R_j = &artificial[g.j];
     }
     const pair::SolidPairTerms t = pair::solid_pair(si, sj, g.r_ij, g.r2, g.r, g.h_ij, grad_w, visc, R_i, R_j, weight);
+    if (exchange) exchange->record(g.k, t.force_per_mass2, -t.energy_i, -t.energy_j);
     if (acc_i) {
       acc_i->a += sj.m * t.force_per_mass2;
       acc_i->du -= sj.m * t.energy_i;
@@ -131,7 +133,7 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
 }  // namespace
 
 PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel, const NumericsConfig& numerics,
-                             ActiveParticles active) {
+                             ActiveParticles active, PairExchange* exchange) {
   const std::size_t n_all = store.size();
   const auto& v = store.get<field::Velocity>();
   const auto& m = store.get<field::Mass>();
@@ -163,8 +165,8 @@ PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const 
     if (use_artificial_stress) artificial[i] = artificial_stress(S[i], P[i], rho[i], as.epsilon);
   });
   return with_kernel(kernel.type(), [&](auto W) {
-    return numerics.correct_velocity_gradient ? solid_sweep<true>(store, pairs, sides, artificial, numerics, active, W)
-                                              : solid_sweep<false>(store, pairs, sides, artificial, numerics, active, W);
+    return numerics.correct_velocity_gradient ? solid_sweep<true>(store, pairs, sides, artificial, numerics, active, exchange, W)
+                                              : solid_sweep<false>(store, pairs, sides, artificial, numerics, active, exchange, W);
   });
 }
 

@@ -31,6 +31,7 @@ using deflect::solver::von_mises;
 /// viscous signal and velocity gradient of owned particles (of the active ones only, when `active`
 /// selects some).
 PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
-                             const NumericsConfig& numerics, ActiveParticles active = {});
+                             const NumericsConfig& numerics, ActiveParticles active = {},
+                             PairExchange* exchange = nullptr);
 
 }  // namespace deflect::solver::solid

@@ -62,8 +62,10 @@ PairCounts sum_density(ParticleStore& store, const PairList& pairs, const Kernel
 /// viscosity.conductivity is on); writes acceleration, energy rate, density rate, velocity divergence,
 /// max viscous signal of owned particles.
 /// With `active` selecting some particles, only theirs are written (individual time steps).
+/// `exchange`, if given, records every visited pair's momentum and energy exchange (time bins).
 PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
-                             const ViscosityParameters& viscosity, ActiveParticles active = {});
+                             const ViscosityParameters& viscosity, ActiveParticles active = {},
+                             PairExchange* exchange = nullptr);
 
 /// h_i = nodes_per_h (m_i / rho_i)^(1/3), changed by at most `max_ratio` per call, kept in
 /// [h_min, h_max]. Reads mass, density; writes smoothing length of owned particles.

@@ -23,6 +23,7 @@ namespace deflect::solver {
 
 /// The geometry of one pair, computed once by the engine.
 struct PairGeometry {
+  std::size_t k = 0;  // the pair's place in the list
   std::uint32_t i = 0, j = 0;
   Vec3 r_ij = Vec3::Zero();  // [m] x_i - x_j
   double r2 = 0.0;           // [m^2]
@@ -44,14 +45,35 @@ enum class Cutoff {
   either,     // r < extent * max(h_i, h_j): every listed pair (gather sums with W(r, h_i), W(r, h_j))
 };
 
-/// Which owned particles a sweep updates. Default: all of them. With individual time steps
-/// (time_bins.hpp) only the active particles: a pair is visited when an owned member is active,
-/// and only active members receive their side of it. Ghosts never receive anything, so their
-/// activity does not matter: the rank that owns a ghost's original visits the mirrored pair.
+/// Which particles are at a sync point. Default: all of them. With individual time steps
+/// (time_bins.cpp) a pair is visited when a member, owned or ghost, is active (its exchange is
+/// recorded for both, PairExchange), and only active owned members receive their side of the sums.
 struct ActiveParticles {
-  const std::uint8_t* flag = nullptr;  // per owned particle, 1 = active; nullptr = all active
+  const std::uint8_t* flag = nullptr;  // per owned particle and ghost, 1 = active; nullptr = all active
   bool all() const { return flag == nullptr; }
   bool operator()(std::size_t i) const { return flag == nullptr || flag[i] != 0; }
+};
+
+/// The momentum and energy each visited pair exchanges, by its place in the list, for integrators
+/// that apply a pair's impulse to both members at once (time bins): a_i += m_j force,
+/// a_j -= m_i force, du_i += m_j energy_i, du_j += m_i energy_j. Each thread writes the places of
+/// its own block of the list, so the record does not depend on the thread count.
+struct PairExchange {
+  std::vector<Vec3> force;
+  std::vector<double> energy_i, energy_j;
+  std::vector<std::uint8_t> visited;  // 1 where the last sweep evaluated the pair
+  void prepare(std::size_t pairs) {
+    force.resize(pairs);
+    energy_i.resize(pairs);
+    energy_j.resize(pairs);
+    visited.assign(pairs, 0);
+  }
+  void record(std::size_t k, const Vec3& f, double e_i, double e_j) {
+    force[k] = f;
+    energy_i[k] = e_i;
+    energy_j[k] = e_j;
+    visited[k] = 1;
+  }
 };
 
 /// Per-thread accumulator buffers of one sweep, kept between calls (no allocation per step).
@@ -97,11 +119,12 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
     PairGeometry g;
     PairCounts seen;
     for (std::size_t k = block.begin; k < block.end; ++k) {
+      g.k = k;
       g.i = first[k];
       g.j = second[k];
+      if (!active.all() && !(active(g.i) || active(g.j))) continue;  // no member at a sync point
       const bool i_owned = g.i < n_owned && active(g.i);
       const bool j_owned = g.j < n_owned && active(g.j);
-      if (!active.all() && !(i_owned || j_owned)) continue;  // no active member: nothing to update
       g.r_ij = x[g.i] - x[g.j];
       g.r2 = g.r_ij.squaredNorm();
       const double h_i = h[g.i], h_j = h[g.j];

@@ -93,7 +93,19 @@ DEFLECT_FIELD(MinVolumetricStrain, double, "min_volumetric_strain", "1", role::s
 // current step starts and ends on the integer time line of the base step (ticks of dt_base / 2^max_bins).
 DEFLECT_FIELD(TimeBin, std::int32_t, "time_bin", "1", role::ghost | role::state);
 DEFLECT_FIELD(StepStartTick, std::int64_t, "step_start_tick", "1", role::migrate);
-DEFLECT_FIELD(StepEndTick, std::int64_t, "step_end_tick", "1", role::migrate);
+DEFLECT_FIELD(StepEndTick, std::int64_t, "step_end_tick", "1", role::ghost | role::migrate);
+// The half steps with which a pair integrates its exchange at a sync point: the closing half of the
+// ending step and the opening half of the next one (infinite for a particle not at a sync point).
+DEFLECT_FIELD(ClosingHalfStep, double, "closing_half_step", "s", role::ghost);
+DEFLECT_FIELD(OpeningHalfStep, double, "opening_half_step", "s", role::ghost);
+// The rates of the pairs a particle integrates itself (partners not finer): a sleeping particle's
+// velocity and energy are predicted with them, since its finer partners kick it directly.
+DEFLECT_FIELD(OwnAcceleration, Vec3, "own_acceleration", "m/s^2", role::state);
+DEFLECT_FIELD(OwnEnergyRate, double, "own_specific_energy_rate", "W/kg", role::state);
+// The opening impulses of the pairs a finer partner integrates, already in the kick state: what a
+// leapfrog predictor adds for them by the partner's next sync point.
+DEFLECT_FIELD(PendingVelocity, Vec3, "pending_velocity", "m/s", role::state);
+DEFLECT_FIELD(PendingEnergy, double, "pending_specific_energy", "J/kg", role::state);
 #undef DEFLECT_FIELD
 }  // namespace field
 
@@ -160,6 +172,7 @@ using ParticleStore = FieldStore<
     field::ActivationStrainTensorHalf, field::ActivationStrainTensorRate, field::WeakestFlawStrain,
     field::FlawVolume, field::Distension, field::VolumetricStrain, field::VolumetricStrainHalf,
     field::VolumetricStrainRate, field::MinVolumetricStrain, field::TimeBin, field::StepStartTick,
-    field::StepEndTick>;
+    field::StepEndTick, field::ClosingHalfStep, field::OpeningHalfStep, field::OwnAcceleration, field::OwnEnergyRate,
+    field::PendingVelocity, field::PendingEnergy>;
 
 }  // namespace deflect::solver

@@ -105,6 +105,14 @@ class Simulation {
   void step_binned();
   void plan_base_step();
   void reschedule_active(std::int64_t now);
+  /// Applies every visited pair's exchange to both members, weighted by the half steps of the
+  /// member that integrates the pair (the finer one): the closing half of its ending step, then
+  /// the opening half of its next (time_bins.cpp).
+  void exchange_pair_impulses(bool closing);
+  void open_first_base_step();
+  /// Flags the ghosts whose step ends at this sync point (their owners' StepEndTick came with the
+  /// halo); returns the flags of owned particles and ghosts.
+  const std::uint8_t* mark_active_ghosts();
   void limit_bins_by_neighbours(std::int64_t now, bool at_base_start);
   double time_at_tick(std::int64_t tick) const;
   double particle_time_step(std::size_t i) const;  // this particle's own stable step [s], before the CFL factor
@@ -153,12 +161,14 @@ class Simulation {
   long step_ = 0;
   // Time bins: which owned particles end their sub-step now, per material group too; the base
   // step's start and length on the integer time line. all_active_ holds for the global step.
-  std::vector<std::uint8_t> active_;
+  std::vector<std::uint8_t> active_;  // owned particles, then ghosts
   std::vector<std::vector<std::uint32_t>> active_members_;
   bool all_active_ = true;
+  PairExchange pair_exchange_;  // the last sweep's pair impulses (time bins)
   bool full_sync_ = true;
   double base_time_ = 0.0;
   double base_dt_ = 0.0;
+  std::int64_t sync_tick_ = 0;  // the sync point being evaluated
 };
 
 }  // namespace deflect::solver
