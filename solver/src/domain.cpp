@@ -290,13 +290,17 @@ void Domain::migrate(ParticleStore& store, const std::vector<int>& destination) 
   }
 }
 
-void Domain::balance(ParticleStore& store) {
+void Domain::balance(ParticleStore& store, bool weight_by_time_bin) {
   store.resize_ghosts(0);
   if (size_ > 1) {
     const std::size_t n = store.n_owned();
     const auto& x = store.get<field::Position>();
+    // A particle's work: 1, or with time bins its updates per base step, 2^bin (integers: the
+    // sums are exact, so every rank and every order agree).
+    const auto& bin = store.get<field::TimeBin>();
+    auto work = [&](std::size_t i) -> long long { return weight_by_time_bin ? 1LL << bin[i] : 1LL; };
     // Every particle starts in the group of all ranks [0, size); each level halves every group
-    // with more than one rank, cutting its particles at the coordinate that splits their count
+    // with more than one rank, cutting its particles at the coordinate that splits their work
     // in proportion to the ranks on either side. All groups of a level share one reduction.
     std::vector<int> group_lo(n, 0), group_hi(n, size_);
     for (;;) {
@@ -326,7 +330,7 @@ void Domain::balance(ParticleStore& store) {
       for (std::size_t i = 0; i < n; ++i) {
         const int g = group_index[group_lo[i]];
         if (g < 0) continue;
-        ++count[g];
+        count[g] += work(i);
         for (int a = 0; a < 3; ++a) {
           box_min[3 * g + a] = std::min(box_min[3 * g + a], x[i][a]);
           box_max[3 * g + a] = std::max(box_max[3 * g + a], x[i][a]);
@@ -359,7 +363,7 @@ void Domain::balance(ParticleStore& store) {
         for (std::size_t i = 0; i < n; ++i) {
           const int g = group_index[group_lo[i]];
           if (g < 0) continue;
-          if (x[i][axis[g]] < 0.5 * (cut_lo[g] + cut_hi[g])) ++below[g];
+          if (x[i][axis[g]] < 0.5 * (cut_lo[g] + cut_hi[g])) below[g] += work(i);
         }
         MPI_Allreduce(MPI_IN_PLACE, below.data(), static_cast<int>(groups), MPI_LONG_LONG, MPI_SUM, comm_);
         for (std::size_t g = 0; g < groups; ++g) {

@@ -123,7 +123,7 @@ void Simulation::request_pair_rebuild() {
   if (numerics_.time_bins.max_bins > 0) {
     // Between base steps every particle is synchronized: re-partition now, as resume() does, so a
     // restarted run and the uninterrupted one hold their particles in the same order from here.
-    domain_.balance(store_);
+    domain_.balance(store_, numerics_.time_bins.max_bins > 0);
     rebalance_due_ = false;
   } else {
     rebalance_due_ = true;
@@ -139,7 +139,7 @@ void Simulation::compute_derivatives() {
   if (rebuild) {
     domain_.wrap_periodic(store_);
     if (rebalance_due_ && full_sync_) {
-      domain_.balance(store_);
+      domain_.balance(store_, numerics_.time_bins.max_bins > 0);
       rebalance_due_ = false;
     }
   }
@@ -196,7 +196,7 @@ double Simulation::stable_time_step() const {
 }
 
 void Simulation::initialise() {
-  domain_.balance(store_);
+  domain_.balance(store_);  // no bins yet: equal counts
   pair_rebuild_requested_ = true;
   rebalance_due_ = false;
   statistics_.pair_rebuilds = 0;
@@ -237,7 +237,7 @@ void Simulation::initialise() {
 }
 
 void Simulation::resume(const ClockState& clock) {
-  domain_.balance(store_);
+  domain_.balance(store_, numerics_.time_bins.max_bins > 0);
   // The first evaluation re-partitions (at the drifted positions) and rebuilds, exactly as the
   // uninterrupted run does after writing the checkpoint (request_pair_rebuild()).
   request_pair_rebuild();

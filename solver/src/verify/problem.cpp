@@ -162,6 +162,9 @@ void run_and_measure(Simulation& simulation, double t_end, const ProblemContext&
   if (simulation.numerics().time_bins.max_bins > 0) {
     metrics["particle_updates"] = updates;
     metrics["substeps"] = simulation.statistics().total_substeps;
+    // The busiest rank's share of the updates against an even split (1 = perfectly balanced work).
+    const double mine = static_cast<double>(simulation.statistics().total_particle_updates);
+    metrics["rank_work_imbalance"] = updates > 0 ? simulation.domain().max(mine) * context.size / updates : 1.0;
     metrics["woken_particles"] = simulation.domain().sum(static_cast<double>(simulation.statistics().woken));
     metrics["bins_over_cfl"] = simulation.domain().sum(static_cast<double>(simulation.statistics().bins_over_cfl));
   }

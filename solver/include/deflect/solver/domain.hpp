@@ -35,9 +35,10 @@ class Domain {
   MPI_Comm comm() const { return comm_; }
   const BoundaryBox& box() const { return box_; }
 
-  /// Re-partitions owned particles by recursive coordinate bisection (equal counts), migrates
-  /// them, and orders each rank's particles along a Morton curve. Drops ghosts. Collective.
-  void balance(ParticleStore& store);
+  /// Re-partitions owned particles by recursive coordinate bisection (equal counts, or with
+  /// `weight_by_time_bin` equal work: each particle weighs 2^time_bin, its updates per base step),
+  /// migrates them, and orders each rank's particles along a Morton curve. Drops ghosts. Collective.
+  void balance(ParticleStore& store, bool weight_by_time_bin = false);
 
   /// Maps owned positions on periodic axes back into the box.
   void wrap_periodic(ParticleStore& store) const;
