@@ -271,6 +271,41 @@ void CellPairSearch::scan_particle(std::uint32_t i, std::size_t n_owned, PairLis
   out.second.insert(out.second.end(), partners.begin(), partners.begin() + static_cast<std::ptrdiff_t>(found));
 }
 
+void map_self_images(PairList& pairs, std::span<const Vec3> x, std::size_t n_owned, std::vector<std::uint32_t> image_owner) {
+  pairs.image_owner = std::move(image_owner);
+  if (pairs.image_owner.empty()) return;
+  // The shift of an image relative to its owner is a sum of box widths: its sign per axis is
+  // exact even though the image's position was rounded.
+  auto shift_is_positive = [&](std::uint32_t image, std::uint32_t owner) {
+    const Vec3 shift = x[image] - x[owner];
+    for (int a = 0; a < 3; ++a) {
+      if (shift[a] > 0.0) return true;
+      if (shift[a] < 0.0) return false;
+    }
+    return false;
+  };
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const std::uint32_t a = pairs.first[k], b = pairs.second[k];
+    const std::uint32_t ra = pairs.receiver(a, n_owned), rb = pairs.receiver(b, n_owned);
+    bool keep = true;
+    if (ra != PairList::kNotAnImage && rb != PairList::kNotAnImage && (a >= n_owned) != (b >= n_owned)) {
+      // One owned member and one image of an owned particle: keep the twin with the smaller owner
+      // first, or for a particle and its own image the positive shift.
+      const std::uint32_t owned = a < n_owned ? a : b;
+      const std::uint32_t image = a < n_owned ? b : a;
+      const std::uint32_t image_of = pairs.receiver(image, n_owned);
+      keep = owned < image_of || (owned == image_of && shift_is_positive(image, owned));
+    }
+    if (!keep) continue;
+    pairs.first[kept] = a;
+    pairs.second[kept] = b;
+    ++kept;
+  }
+  pairs.first.resize(kept);
+  pairs.second.resize(kept);
+}
+
 void find_pairs(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
                 double kernel_extent, PairList& pairs) {
   CellPairSearch search;

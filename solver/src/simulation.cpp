@@ -113,6 +113,7 @@ void Simulation::build_pairs() {
   domain_.build_ghosts(store_, pair_reach());
   pair_search_.find(store_.get<field::Position>(), store_.get<field::SmoothingLength>(), store_.n_owned(),
                     pair_reach(), listed_pairs_);
+  map_self_images(listed_pairs_, store_.get<field::Position>(), store_.n_owned(), domain_.self_image_owners());
   pair_reference_.record(store_.get<field::Position>(), store_.get<field::SmoothingLength>(), store_.n_owned());
   pair_rebuild_requested_ = false;
   ++statistics_.pair_rebuilds;

@@ -202,10 +202,11 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
   for (int k = 0; k <= max_bins; ++k) step_of_bin[static_cast<std::size_t>(k)] = std::ldexp(base_dt_, -k);
   for (std::size_t k = 0; k < listed_pairs_.size(); ++k) {
     const std::uint32_t i = listed_pairs_.first[k], j = listed_pairs_.second[k];
+    const std::uint32_t ri = listed_pairs_.receiver(i, n), rj = listed_pairs_.receiver(j, n);
     const int bin_i = bin[i], bin_j = bin[j];
     // Most pairs are within the limit already, whatever their distance: decided without geometry.
-    const bool i_too_coarse = i < n && bin_j - limit > std::max(bin_i, demanded[i]);
-    const bool j_too_coarse = j < n && bin_i - limit > std::max(bin_j, demanded[j]);
+    const bool i_too_coarse = ri < n && bin_j - limit > std::max(bin_i, demanded[ri]);
+    const bool j_too_coarse = rj < n && bin_i - limit > std::max(bin_j, demanded[rj]);
     if (!i_too_coarse && !j_too_coarse) continue;
     const double reach = extent * std::max(h[i], h[j]);
     const Vec3 r_ij = x[i] - x[j];
@@ -213,8 +214,8 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
     const double closing_speed = r > 0.0 ? std::max(0.0, -(v[i] - v[j]).dot(r_ij) / r) : 0.0;
     const double coarser_step = step_of_bin[static_cast<std::size_t>(std::min(bin_i, bin_j))];
     if (r - closing_speed * coarser_step >= reach) continue;
-    if (i_too_coarse) demanded[i] = bin_j - limit;
-    if (j_too_coarse) demanded[j] = bin_i - limit;
+    if (i_too_coarse) demanded[ri] = bin_j - limit;
+    if (j_too_coarse) demanded[rj] = bin_i - limit;
   }
   auto& end = store_.get<field::StepEndTick>();
   const double tick = std::ldexp(base_dt_, -max_bins);
@@ -289,38 +290,40 @@ void Simulation::exchange_pair_impulses(bool closing) {
   // One pass in list order: the sums do not depend on the thread count.
   for (std::size_t k = 0; k < visited.size(); ++k) {
     if (!visited[k]) continue;
-    const std::uint32_t i = listed_pairs_.first[k], j = listed_pairs_.second[k];
+    const std::uint32_t a = listed_pairs_.first[k], b = listed_pairs_.second[k];
+    const std::uint32_t ri = listed_pairs_.receiver(a, n), rj = listed_pairs_.receiver(b, n);
+    const std::uint32_t i = a, j = b;
     // The pair's half steps are those of its finer member: the smaller of the two (infinite for a
     // member not at this sync point; at least one member is).
     const double w_close = closing ? std::min(closing_half[i], closing_half[j]) : 0.0;
     const double w_open = std::min(opening_half[i], opening_half[j]);
     const Vec3& f = pair_exchange_.force[k];
-    if (i < n) {
-      impulses.closing_v[i] += (m[j] * w_close) * f;
-      impulses.opening_v[i] += (m[j] * w_open) * f;
-      impulses.closing_u[i] += m[j] * w_close * pair_exchange_.energy_i[k];
-      impulses.opening_u[i] += m[j] * w_open * pair_exchange_.energy_i[k];
-      impulses.touched[i] = 1;
+    if (ri < n) {
+      impulses.closing_v[ri] += (m[j] * w_close) * f;
+      impulses.opening_v[ri] += (m[j] * w_open) * f;
+      impulses.closing_u[ri] += m[j] * w_close * pair_exchange_.energy_i[k];
+      impulses.opening_u[ri] += m[j] * w_open * pair_exchange_.energy_i[k];
+      impulses.touched[ri] = 1;
       if (opening_half[i] <= opening_half[j]) {  // i integrates this pair over its next step
-        own_a[i] += m[j] * f;
-        own_du[i] += m[j] * pair_exchange_.energy_i[k];
+        own_a[ri] += m[j] * f;
+        own_du[ri] += m[j] * pair_exchange_.energy_i[k];
       } else {
-        impulses.pending_v[i] += (m[j] * w_open) * f;
-        impulses.pending_u[i] += m[j] * w_open * pair_exchange_.energy_i[k];
+        impulses.pending_v[ri] += (m[j] * w_open) * f;
+        impulses.pending_u[ri] += m[j] * w_open * pair_exchange_.energy_i[k];
       }
     }
-    if (j < n) {
-      impulses.closing_v[j] -= (m[i] * w_close) * f;
-      impulses.opening_v[j] -= (m[i] * w_open) * f;
-      impulses.closing_u[j] += m[i] * w_close * pair_exchange_.energy_j[k];
-      impulses.opening_u[j] += m[i] * w_open * pair_exchange_.energy_j[k];
-      impulses.touched[j] = 1;
+    if (rj < n) {
+      impulses.closing_v[rj] -= (m[i] * w_close) * f;
+      impulses.opening_v[rj] -= (m[i] * w_open) * f;
+      impulses.closing_u[rj] += m[i] * w_close * pair_exchange_.energy_j[k];
+      impulses.opening_u[rj] += m[i] * w_open * pair_exchange_.energy_j[k];
+      impulses.touched[rj] = 1;
       if (opening_half[j] <= opening_half[i]) {
-        own_a[j] -= m[i] * f;
-        own_du[j] += m[i] * pair_exchange_.energy_j[k];
+        own_a[rj] -= m[i] * f;
+        own_du[rj] += m[i] * pair_exchange_.energy_j[k];
       } else {
-        impulses.pending_v[j] -= (m[i] * w_open) * f;
-        impulses.pending_u[j] += m[i] * w_open * pair_exchange_.energy_j[k];
+        impulses.pending_v[rj] -= (m[i] * w_open) * f;
+        impulses.pending_u[rj] += m[i] * w_open * pair_exchange_.energy_j[k];
       }
     }
   }

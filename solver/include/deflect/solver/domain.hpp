@@ -72,6 +72,9 @@ class Domain {
 
   /// Number of particles received as ghosts in the last build (for statistics).
   std::size_t ghost_count() const { return ghost_sources_total_; }
+  /// Per ghost of the last build_ghosts: the owned index it is a periodic image of on this rank,
+  /// or 0xffffffff (a copy from another rank). Empty if the rank holds no images of its own.
+  std::vector<std::uint32_t> self_image_owners() const;
 
  private:
   struct FieldCopier {

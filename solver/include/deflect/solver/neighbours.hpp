@@ -21,8 +21,26 @@ namespace deflect::solver {
 struct PairList {
   std::vector<std::uint32_t> first;
   std::vector<std::uint32_t> second;
+  /// Per ghost (index - n_owned): the owned particle it is a periodic image of on this same rank,
+  /// or kNotAnImage. Empty when the rank holds no images of its own particles. A pair with such an
+  /// image is listed once (map_self_images) and its sums go to the owner as to any owned member.
+  std::vector<std::uint32_t> image_owner;
+  static constexpr std::uint32_t kNotAnImage = 0xffffffffu;
   std::size_t size() const { return first.size(); }
+  /// The owned particle that receives member `p`'s side of a pair: p itself if owned, the owner
+  /// of a self-image, else kNotAnImage.
+  std::uint32_t receiver(std::uint32_t p, std::size_t n_owned) const {
+    if (p < n_owned) return p;
+    return image_owner.empty() ? kNotAnImage : image_owner[p - n_owned];
+  }
 };
+
+/// Drops the mirror twin of every pair that joins a particle to a periodic image of a particle
+/// of the same rank: (i, image of j shifted by s) and (j, image of i shifted by -s) are the same
+/// interaction, kept once (i < j; i = j: the image with the lexicographically positive shift).
+/// Sets pairs.image_owner from `image_owner` (per ghost; empty: no images).
+void map_self_images(PairList& pairs, std::span<const Vec3> positions, std::size_t n_owned,
+                     std::vector<std::uint32_t> image_owner);
 
 /// Cell-linked lists on a hierarchy of cell sizes (one level per factor 2 of h), half stencil
 /// within a level, owned particles and ghosts binned together; neighbours.cpp says how each pair

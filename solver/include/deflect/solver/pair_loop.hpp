@@ -110,6 +110,7 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
   const double extent2 = extent * extent;
   const std::uint32_t* first = pairs.first.data();
   const std::uint32_t* second = pairs.second.data();
+  const bool images = !pairs.image_owner.empty();  // periodic images of this rank's own particles
   std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
   parallel_region(threads, [&](int t) {
     std::vector<Acc>& mine = acc.buffer(t);
@@ -123,16 +124,19 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
       g.i = first[k];
       g.j = second[k];
       if (!active.all() && !(active(g.i) || active(g.j))) continue;  // no member at a sync point
-      const bool i_owned = g.i < n_owned && active(g.i);
-      const bool j_owned = g.j < n_owned && active(g.j);
+      // The owned particle that receives each side: itself, or the owner of a self-image.
+      const std::uint32_t r_i = images ? pairs.receiver(g.i, n_owned) : g.i;
+      const std::uint32_t r_j = images ? pairs.receiver(g.j, n_owned) : g.j;
+      const bool i_owned = r_i < n_owned && active(r_i);
+      const bool j_owned = r_j < n_owned && active(r_j);
       g.r_ij = x[g.i] - x[g.j];
       g.r2 = g.r_ij.squaredNorm();
       const double h_i = h[g.i], h_j = h[g.j];
       const double h_max = h_i > h_j ? h_i : h_j;
       const double reach = extent * h_max;
       if (g.r2 >= reach * reach) continue;  // outside both supports (the list's skin)
-      Acc* acc_i = i_owned ? out + g.i : nullptr;
-      Acc* acc_j = j_owned ? out + g.j : nullptr;
+      Acc* acc_i = i_owned ? out + r_i : nullptr;
+      Acc* acc_j = j_owned ? out + r_j : nullptr;
       ++seen.pairs;
       seen.owned_links += (acc_i != nullptr) + (acc_j != nullptr);
       g.h_ij = 0.5 * (h_i + h_j);
