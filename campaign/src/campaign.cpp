@@ -67,22 +67,34 @@ std::int64_t create_campaign(const std::string& config_path, const std::string& 
   const nlohmann::json original = solver::read_json_file(config_path);
   const std::string absolute_config = fs::absolute(config_path).lexically_normal().string();
   const CampaignConfig config = campaign_config_from_json(original, absolute_config);
+  check_template_at_axis_ends(config);
   const fs::path runs_dir = runs_dir_for(config, db_path);
   std::error_code ec;
+  // One campaign per database: every command (run, status, report, rerun) acts on "the" campaign of
+  // --db, so a second one would leave both without a way to be named. Checked before anything is
+  // written, and before the runs folder, whose run folders then belong to the campaign found here.
+  if (fs::is_regular_file(db_path, ec) && fs::file_size(db_path, ec) > 0) {
+    const auto existing = db::Store::open(db_path, {.read_only = true});
+    const auto campaigns = existing.campaigns();
+    if (!campaigns.empty()) {
+      const std::string held = campaigns.front().name;
+      throw std::invalid_argument(
+          db_path + " already holds campaign '" + held + "' (a database holds one campaign): " +
+          (held == config.name ? "resume it with `deflect campaign run --db " + db_path + "`"
+                               : "give the new campaign its own --db") );
+    }
+  }
   if (fs::is_directory(runs_dir, ec)) {
     for (const auto& entry : fs::directory_iterator(runs_dir, ec)) {
       if (entry.path().filename().string().rfind("run-", 0) == 0) {
-        throw std::runtime_error("the runs folder " + runs_dir.string() +
-                                 " already holds run folders of another campaign; remove it or set campaign/runs_dir");
+        throw std::invalid_argument("the runs folder " + runs_dir.string() +
+                                    " already holds run folders of a campaign that is not in " + db_path +
+                                    "; set campaign/runs_dir to a new folder, or move the old one away");
       }
     }
   }
   auto store = db::Store::open(db_path);
   store.acquire_writer_lock();
-  if (store.find_campaign(config.name)) {
-    throw std::runtime_error(db_path + " already holds a campaign named '" + config.name +
-                             "'; resume it with `deflect campaign run --db " + db_path + "`");
-  }
   return store.in_transaction([&] {
     db::CampaignRecord record;
     record.name = config.name;

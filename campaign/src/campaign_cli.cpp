@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -41,7 +42,9 @@ CLI::App* campaign_group(CLI::App& app) {
   try {
     return app.get_subcommand("campaign");
   } catch (const CLI::OptionNotFound&) {
-    return app.add_subcommand("campaign", "Create, run and inspect campaigns");
+    auto* group = app.add_subcommand("campaign", "Create, run and inspect campaigns");
+    group->require_subcommand(1);  // `deflect campaign` alone is a usage error, not a silent success
+    return group;
   }
 }
 
@@ -54,21 +57,32 @@ namespace {
 
 namespace fs = std::filesystem;
 
-solver::output::HistoryData read_any_history(const std::string& path) {
+struct LoadedHistory {
+  solver::output::HistoryData data;
+  std::string file;  // the file the rows came from
+  bool csv = false;  // rows are lines 2, 3, ... of `file`
+};
+
+LoadedHistory read_any_history(const std::string& path) {
   fs::path p(path);
-  if (fs::is_directory(p)) p /= "history.h5";
-  if (p.extension() == ".csv") return solver::output::read_history_csv(p.string());
+  if (fs::is_directory(p)) {
+    p /= "history.h5";
+    if (!fs::exists(p) && !fs::exists(solver::output::history_csv_path_for(p.string())))
+      throw std::invalid_argument(path + ": no history.h5 or history.h5.csv in this folder (expected a run folder)");
+  }
+  if (p.extension() == ".csv") return {solver::output::read_history_csv(p.string()), p.string(), true};
   const fs::path csv = solver::output::history_csv_path_for(p.string());
   try {
-    return solver::output::read_history(p.string());
+    return {solver::output::read_history(p.string()), p.string(), false};
   } catch (const std::exception&) {
-    if (fs::exists(csv)) return solver::output::read_history_csv(csv.string());
+    if (fs::exists(csv)) return {solver::output::read_history_csv(csv.string()), csv.string(), true};
     throw;
   }
 }
 
 void extrapolate_command(const std::string& path, const std::string& quantity, bool json) {
-  const auto data = read_any_history(path);
+  const auto loaded = read_any_history(path);
+  const auto& data = loaded.data;
   const auto column = [&](const std::string& name) -> std::optional<std::size_t> {
     const auto it = std::find(data.names.begin(), data.names.end(), name);
     if (it == data.names.end()) return std::nullopt;
@@ -78,8 +92,16 @@ void extrapolate_command(const std::string& path, const std::string& quantity, b
   const auto y = column(quantity);
   if (!t || !y) throw std::invalid_argument(path + ": the history has no 'time' or '" + quantity + "' column");
   std::vector<double> times, values;
-  for (const auto& row : data.rows) {
+  for (std::size_t r = 0; r < data.rows.size(); ++r) {
+    const auto& row = data.rows[r];
     if (row.size() <= std::max(*t, *y)) continue;
+    // A broken row is named, not averaged away: the fit would be of a run that went wrong.
+    for (const auto column : {*t, *y}) {
+      if (std::isfinite(row[column])) continue;
+      throw std::invalid_argument(loaded.file + ": " + (loaded.csv ? "line " + std::to_string(r + 2) : "row " + std::to_string(r + 1)) +
+                                  ": " + data.names[column] + " is not finite (" + std::to_string(row[column]) +
+                                  "); the run broke down there, so its history cannot be extrapolated");
+    }
     if (!times.empty() && row[*t] <= times.back()) continue;
     times.push_back(row[*t]);
     values.push_back(row[*y]);

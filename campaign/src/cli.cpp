@@ -9,11 +9,13 @@
 #include "deflect/version.hpp"
 
 #include <CLI/CLI.hpp>
+#include <hdf5.h>
 #include <mpi.h>
 
 #include <iomanip>
 #include <cmath>
 #include <iostream>
+#include <optional>
 
 namespace deflect::campaign {
 
@@ -33,9 +35,43 @@ void print_metrics_table(const nlohmann::json& metrics) {
   }
 }
 
+// Exit status of every refused command line, spec or config (docs/run-contract.md "Exit codes").
+constexpr int usage_error_exit_code = 2;
+
+// CLI11 answers an unknown word where a subcommand belongs with "A subcommand is required" (or
+// nothing at all); name the word and the commands instead. Walks the subcommand words of argv.
+std::optional<std::string> unknown_command(CLI::App& app, int argc, char** argv) {
+  CLI::App* current = &app;
+  std::string path = "deflect";
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    const auto subcommands = current->get_subcommands([](CLI::App*) { return true; });
+    if (subcommands.empty()) return std::nullopt;
+    if (!word.empty() && word[0] == '-') {
+      // Where a command word belongs, CLI11 reports an unknown option as a missing subcommand.
+      const auto name = word.substr(0, word.find('='));
+      if (current->get_require_subcommand_min() > 0 && !current->get_option_no_throw(name))
+        return "unknown option '" + name + "' for `" + path + "` (see `" + path + " --help`)";
+      return std::nullopt;  // this command's options (and their values) follow
+    }
+    CLI::App* next = nullptr;
+    std::string names;
+    for (auto* sub : subcommands) {
+      if (sub->get_name() == word) next = sub;
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!next) return "unknown command '" + word + "' for `" + path + "` (commands: " + names + "; see `" + path + " --help`)";
+    current = next;
+    path += " " + word;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 int run_cli(int argc, char** argv) {
+  // HDF5 prints its whole error stack on stderr by default; deflect reports each failure in one line.
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   CLI::App app{"deflect: inverse studies of asteroid kinetic impacts"};
   app.set_version_flag("--version", std::string("deflect ") + version_string + " (" + git_revision + ")");
   app.require_subcommand(1);
@@ -65,7 +101,11 @@ int run_cli(int argc, char** argv) {
   solver::SolveRequest solve_request;
   auto* solve_command = app.add_subcommand("solve", "Run one simulation from a run spec into its run folder");
   solve_command->add_option("spec", solve_request.spec_path, "Run spec (JSON)")->required()->check(CLI::ExistingFile);
-  solve_command->add_option("--out", solve_request.out_dir, "Run folder (default: the spec's folder)");
+  solve_command
+      ->add_option("--out", solve_request.out_dir,
+                   "Run folder (required; created when absent; a fresh run clears only the files deflect wrote "
+                   "there and refuses to start when it holds others)")
+      ->required();
   solve_command->add_flag("--restart", solve_request.restart, "Continue from the newest checkpoint in the run folder");
 
   // Threads inside each rank (OpenMP): results are bit-identical at a fixed ranks x threads
@@ -94,10 +134,19 @@ int run_cli(int argc, char** argv) {
   void add_demo_command(CLI::App & app);
   add_demo_command(app);
 
+  if (const auto unknown = unknown_command(app, argc, argv)) {
+    if (rank_of_world() == 0) std::cerr << "deflect: " << *unknown << "\n";
+    return usage_error_exit_code;
+  }
   try {
     app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& e) {
+    return e.get_exit_code();  // a command's own exit status (its callback has printed why)
   } catch (const CLI::ParseError& e) {
-    return rank_of_world() == 0 ? app.exit(e) : (e.get_exit_code() == 0 ? 0 : 2);
+    // --help and --version exit 0; every usage error exits 2 (CLI11's own codes, 105/106/109, are
+    // not part of deflect's contract: docs/run-contract.md "Exit codes").
+    const int code = rank_of_world() == 0 ? app.exit(e) : e.get_exit_code();
+    return code == 0 ? 0 : usage_error_exit_code;
   }
 
   solver::set_threads(threads);

@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <set>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -181,12 +182,32 @@ nlohmann::json to_json(const DemoSummary& summary) {
           {"wall_time_s", summary.wall_time_s}};
 }
 
+// --fresh: deletes what an earlier demo wrote into `out_dir`, and refuses (before deleting anything)
+// when the folder holds anything else: `--out ~ --fresh` must not empty a home folder.
+void remove_demo_outputs(const fs::path& out_dir) {
+  static const std::set<std::string> ours{"truth",     "runs",        "campaign.json",    "campaign.json.tmp",
+                                          "demo.sqlite", "demo.sqlite-wal", "demo.sqlite-shm", "demo.sqlite-journal",
+                                          "report.html", "report.html.tmp", "demo_summary.json", "demo_summary.json.tmp"};
+  std::error_code ec;
+  if (!fs::exists(out_dir, ec)) return;
+  if (!fs::is_directory(out_dir, ec)) throw solver::ConfigError(out_dir.string() + ": --out names a file, expected a folder");
+  std::vector<fs::path> found;
+  for (const auto& entry : fs::directory_iterator(out_dir)) {
+    if (!ours.count(entry.path().filename().string()))
+      throw solver::ConfigError(entry.path().string() +
+                                ": not written by deflect demo; --fresh deletes only the demo's own files: move it "
+                                "away or choose another --out");
+    found.push_back(entry.path());
+  }
+  for (const auto& path : found) fs::remove_all(path);
+}
+
 }  // namespace
 
 DemoSummary run_demo(const DemoOptions& options, std::ostream& out) {
   const auto start = Clock::now();
   const fs::path out_dir = fs::absolute(options.out_dir);
-  if (options.fresh) fs::remove_all(out_dir);
+  if (options.fresh) remove_demo_outputs(out_dir);
   fs::create_directories(out_dir);
 
   nlohmann::json document = solver::read_json_file(options.config_path);

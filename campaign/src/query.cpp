@@ -256,12 +256,20 @@ std::vector<QueryRow> filter_rows(std::vector<QueryRow> rows, const db::Campaign
   // Column names are checked once, against the columns every row has.
   const QueryRow blank;
   const auto known = blank.columns(campaign.axis_names);
+  // Text and yes/no columns (state, phase, success, disruption_risk, ...) would silently match nothing.
+  const auto numeric = [&](const std::string& key) {
+    const auto& value = known.at(key);
+    return (value.is_number() || value.is_null()) && key != "disruption_risk";
+  };
   for (const auto& r : options.ranges)
-    if (!known.contains(r.column)) {
+    if (!known.contains(r.column) || !numeric(r.column)) {
       std::string names;
       for (const auto& [key, value] : known.items())
-        if (value.is_number() || value.is_null()) names += (names.empty() ? "" : ", ") + key;
-      throw std::invalid_argument("no column '" + r.column + "' to constrain (numeric columns: " + names + ")");
+        if (numeric(key)) names += (names.empty() ? "" : ", ") + key;
+      const std::string what = known.contains(r.column) ? "column '" + r.column + "' does not hold numbers"
+                                                        : "no column '" + r.column + "'";
+      throw std::invalid_argument(what + " to constrain with a MIN:MAX range (numeric columns: " + names +
+                                  "; runs by state: --state)");
     }
   const bool all_phases = std::find(options.phases.begin(), options.phases.end(), "all") != options.phases.end();
   std::vector<QueryRow> kept;

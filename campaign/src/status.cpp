@@ -109,7 +109,7 @@ void write_status(std::ostream& out, const CampaignStatus& status, OutputFormat 
     doc["scans"] = nlohmann::ordered_json::array();
     for (const auto& s : status.scans) {
       auto j = counts_json(s.counts);
-      j["scan"] = s.index;
+      j["scan"] = s.index + 1;  // numbered from 1, as in `campaign run`'s live line and JSON events
       j["phase"] = s.phase;
       j["kind"] = s.kind;
       j["eta_s"] = opt(s.eta_s);
@@ -132,7 +132,7 @@ void write_status(std::ostream& out, const CampaignStatus& status, OutputFormat 
     out << "scan,phase,kind,planned,submitted,running,finished,stopped_early,failed,successes,eta_s\n";
     for (const auto& s : status.scans) {
       const auto& c = s.counts;
-      out << s.index << "," << s.phase << "," << s.kind << "," << c.planned << "," << c.submitted << "," << c.running
+      out << s.index + 1 << "," << s.phase << "," << s.kind << "," << c.planned << "," << c.submitted << "," << c.running
           << "," << c.finished << "," << c.stopped_early << "," << c.failed << "," << c.successes << ","
           << (s.eta_s ? nlohmann::json(*s.eta_s).dump() : "") << "\n";
     }
@@ -162,7 +162,7 @@ void write_status(std::ostream& out, const CampaignStatus& status, OutputFormat 
                   c.failed, c.successes, duration_text(eta).c_str());
     out << line;
   };
-  for (const auto& s : status.scans) row(std::to_string(s.index), s.phase, s.kind, s.counts, s.eta_s);
+  for (const auto& s : status.scans) row(std::to_string(s.index + 1), s.phase, s.kind, s.counts, s.eta_s);
   row("all", "", "", status.totals, status.eta_s);
   out << "budget " << status.budget_runs << " runs; mean run wall time " << duration_text(status.mean_run_wall_s)
       << "\n";

@@ -1,6 +1,8 @@
 // Command-line side of `deflect campaign status`.
 #include "deflect/campaign/status.hpp"
 
+#include "cli_support.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <iostream>
@@ -9,12 +11,7 @@
 namespace deflect::campaign {
 
 void add_status_commands(CLI::App& app) {
-  CLI::App* campaign = nullptr;
-  try {
-    campaign = app.get_subcommand("campaign");
-  } catch (const CLI::OptionNotFound&) {
-    campaign = app.add_subcommand("campaign", "Create, run and inspect campaigns");
-  }
+  CLI::App* campaign = cli_support::campaign_group(app);
   struct Args {
     std::string db_path, campaign, format = "table";
   };

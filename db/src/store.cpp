@@ -59,6 +59,8 @@ void check_is_deflect(sqlite3* db, const std::string& path, bool& empty, int& ve
     empty = detail::has_no_tables(db);
   } catch (const NotADeflectDbError&) {
     throw NotADeflectDbError(path + ": not a deflect database (not an SQLite file at all)");
+  } catch (const DbError& e) {
+    throw DbError(detail::damaged_message(path, e.what()));  // e.g. a file cut short inside its schema
   }
   version = detail::user_version(db);
   if (empty) return;
@@ -79,10 +81,21 @@ Store Store::open(const std::string& path, const OpenOptions& options) {
   impl->path = path;
   impl->memory = path == ":memory:";
   impl->read_only = options.read_only;
-  if (!impl->memory && !std::filesystem::exists(path) && (options.read_only || !options.create))
-    throw NotFoundError(path + ": no such database");
+  std::error_code ec;
+  if (!impl->memory && std::filesystem::is_directory(path, ec))
+    throw NotFoundError(path + ": is a folder; --db names the database file (e.g. " +
+                        (std::filesystem::path(path) / "campaign.sqlite").string() + ")");
+  const bool exists = impl->memory || std::filesystem::exists(path, ec);
+  if (!exists && (options.read_only || !options.create)) throw NotFoundError(path + ": no such database");
+  // Only `campaign new` (create) may turn an empty file into a database; anything else would write a
+  // schema into a file that was never ours.
+  if (!impl->memory && exists && (!options.create || options.read_only) && std::filesystem::file_size(path, ec) == 0 &&
+      !ec)
+    throw NotADeflectDbError(path + ": an empty file, not a deflect database (create one with `deflect campaign new "
+                                    "CONFIG --db " + path + "`)");
   const int flags = options.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
-  const int code = sqlite3_open_v2(path.c_str(), &impl->db, flags, nullptr);
+  const int code = sqlite3_open_v2(detail::open_name(path, options.read_only).c_str(), &impl->db,
+                                   flags | SQLITE_OPEN_URI, nullptr);
   if (code != SQLITE_OK) detail::throw_sqlite(impl->db, code, "opening " + path);
   sqlite3_extended_result_codes(impl->db, 1);
   sqlite3_busy_timeout(impl->db, options.busy_timeout_ms);
@@ -90,6 +103,7 @@ Store Store::open(const std::string& path, const OpenOptions& options) {
   bool empty = false;
   int version = 0;
   check_is_deflect(impl->db, path, empty, version);
+  if (!empty) detail::check_intact(impl->db, path, version);
   if (options.read_only) {
     if (empty) throw NotADeflectDbError(path + ": not a deflect database (it has no tables)");
     if (version < current_schema_version)

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace deflect::sampling {
@@ -13,6 +14,13 @@ std::string trim(const std::string& text) {
   if (first == std::string::npos) return "";
   const auto last = text.find_last_not_of(" \t");
   return text.substr(first, last - first + 1);
+}
+
+// %g, not std::to_string's %f: log axes span decades (1e-3 .. 1e-6 must not print as 0.000000).
+std::string number_text(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", x);
+  return text;
 }
 
 struct Operand {
@@ -56,11 +64,11 @@ ParameterSpace& ParameterSpace::add_axis(Axis axis) {
   if (!std::isfinite(axis.min) || !std::isfinite(axis.max))
     throw std::invalid_argument("axis '" + axis.name + "': min and max must be finite");
   if (!(axis.min < axis.max))
-    throw std::invalid_argument("axis '" + axis.name + "': min (" + std::to_string(axis.min) +
-                                ") must be less than max (" + std::to_string(axis.max) + ")");
+    throw std::invalid_argument("axis '" + axis.name + "': min (" + detail::number_text(axis.min) +
+                                ") must be less than max (" + detail::number_text(axis.max) + ")");
   if (axis.scale == Scale::log && axis.min <= 0.0)
     throw std::invalid_argument("axis '" + axis.name + "': a log axis needs positive bounds, min is " +
-                                std::to_string(axis.min));
+                                detail::number_text(axis.min));
   axes_.push_back(std::move(axis));
   return *this;
 }
@@ -91,9 +99,9 @@ ParameterSpace& ParameterSpace::add_constraint(const std::string& text) {
                               : detail::compare(lhs_high, op, rhs_low);
     if (!feasible)
       throw std::invalid_argument("constraint '" + text + "' leaves no volume: axis '" + lhs.name + "' spans [" +
-                                  std::to_string(lhs_low) + ", " + std::to_string(lhs_high) + "], axis '" +
-                                  rhs.name + "' spans [" + std::to_string(rhs_low) + ", " +
-                                  std::to_string(rhs_high) + "]");
+                                  detail::number_text(lhs_low) + ", " + detail::number_text(lhs_high) + "], axis '" +
+                                  rhs.name + "' spans [" + detail::number_text(rhs_low) + ", " +
+                                  detail::number_text(rhs_high) + "]");
     constraints_.push_back(std::move(constraint));
     return *this;
   }
@@ -119,7 +127,7 @@ double ParameterSpace::to_unit(std::size_t axis, double physical) const {
   const Axis& a = axes_.at(axis);
   if (a.scale == Scale::log) {
     if (!(physical > 0.0))
-      throw std::invalid_argument("axis '" + a.name + "' is logarithmic; value " + std::to_string(physical) +
+      throw std::invalid_argument("axis '" + a.name + "' is logarithmic; value " + detail::number_text(physical) +
                                   " is not positive");
     const double low = std::log10(a.min);
     return (std::log10(physical) - low) / (std::log10(a.max) - low);

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <sstream>
 
 namespace deflect::solver {
@@ -132,14 +131,10 @@ void ConfigSection::finish() const {
   }
 }
 
-nlohmann::json read_json_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot open the file");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw ConfigError(path + ": not valid JSON: " + e.what());
-  }
+void check_body_speed(const ConfigSection& section, const std::string& key, double speed_m_s) {
+  if (std::isfinite(speed_m_s) && speed_m_s > 0.0 && speed_m_s < max_body_speed_m_s) return;
+  section.fail(key, "a velocity of magnitude in (0, " + format_number(max_body_speed_m_s) +
+                        ") m/s (below 1 % of the speed of light: the solver is Newtonian)");
 }
 
 }  // namespace deflect::solver

@@ -35,3 +35,22 @@ void create_parameter_index(sqlite3* db, std::int64_t campaign_id, const std::ve
 [[nodiscard]] bool on_network_file_system(const std::string& path);
 
 }  // namespace deflect::db::detail
+
+namespace deflect::db::detail {
+
+/// The name to hand sqlite3_open_v2 (with SQLITE_OPEN_URI): `path` as a file: URI. A read-only open of a
+/// WAL database with no -wal beside it (so no connection is open: SQLite deletes the -wal when the last
+/// one closes) adds immutable=1. Otherwise SQLite's read-only connection creates a -wal and -shm it
+/// cannot remove again, and in a folder it may not write it cannot open the database at all ("attempt
+/// to write a readonly database"). A writer that starts meanwhile writes into its new -wal, not into
+/// the file the immutable reader reads, until a checkpoint (after ~1000 pages).
+[[nodiscard]] std::string open_name(const std::string& path, bool read_only);
+
+/// Refuses a damaged database with a message naming the file and a way out: PRAGMA quick_check
+/// (cheap at campaign sizes), and at the current schema version, every table of the schema.
+void check_intact(sqlite3* db, const std::string& path, int schema_version);
+
+/// "PATH: the database is damaged (WHAT; truncated or overwritten?): restore it from a copy, ...".
+[[nodiscard]] std::string damaged_message(const std::string& path, const std::string& what);
+
+}  // namespace deflect::db::detail

@@ -178,8 +178,9 @@ ImpactSetup impact_setup_from_json(ConfigSection problem, ConfigSection impactor
   config.shape.file = shape.text("file", "");
   const std::string units = shape.choice("units", "km", {"km", "m"});
   config.shape.metres_per_unit = units == "km" ? 1000.0 : 1.0;
-  config.shape.scale_to_volume_m3 = shape.number("scale_to_volume_m3", 0.0, 0.0, 1e30);
-  config.shape.scale_to_long_axis_m = shape.number("scale_to_long_axis_m", 0.0, 0.0, 1e12);
+  // Absent means "no scaling" (0 internally); a given 0 is refused rather than read as absent.
+  config.shape.scale_to_volume_m3 = shape.number("scale_to_volume_m3", 0.0, 0.0, 1e30, false);
+  config.shape.scale_to_long_axis_m = shape.number("scale_to_long_axis_m", 0.0, 0.0, 1e12, false);
   config.shape.scale_factor = shape.number("scale_factor", 1.0, 0.0, 1e12, false);
   const int n_scales = (config.shape.scale_to_volume_m3 > 0) + (config.shape.scale_to_long_axis_m > 0) +
                        (shape.has("scale_factor") ? 1 : 0);
@@ -251,7 +252,7 @@ ImpactSetup impact_setup_from_json(ConfigSection problem, ConfigSection impactor
   impactor.mass_kg = impactor_section.number("mass_kg", 0.0, 1e15, false);
   impactor.density_kg_m3 = impactor_section.number("density_kg_m3", 0.0, 1e5, false);
   impactor.velocity_body_m_s = required_vector(impactor_section, "velocity_m_s");
-  if (!(impactor.velocity_body_m_s.norm() > 0)) impactor_section.fail("velocity_m_s", "a non-zero velocity");
+  check_body_speed(impactor_section, "velocity_m_s", impactor.velocity_body_m_s.norm());
   impactor.particles_per_radius = impactor_section.number("particles_per_radius", 3.0, 0.0, 100.0, false);
   impactor.allow_under_resolved = impactor_section.boolean("allow_under_resolved", false);
   impactor.standoff_m = impactor_section.number("standoff_m", 0.0, 0.0, 1e6);

@@ -73,7 +73,7 @@ class SpherePlate final : public RunProblem {
     centre_ = to_vec3(required_vector3(impactor, "centre_m"));
     radius_m_ = impactor.number("radius_m", 1e-9, 1e6, false);
     projectile_.velocity = to_vec3(required_vector3(impactor, "velocity_m_s"));
-    if (projectile_.velocity.norm() <= 0.0) impactor.fail("velocity_m_s", "a non-zero velocity");
+    check_body_speed(impactor, "velocity_m_s", projectile_.velocity.norm());
     projectile_.density_kg_m3 = impactor.number("density_kg_m3", 0.0, 0.0, 1e6, false);
     projectile_.specific_energy_J_kg = impactor.number("specific_energy_J_kg", 0.0, 0.0, 1e12);
     impactor.finish();

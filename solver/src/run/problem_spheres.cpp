@@ -55,7 +55,7 @@ class SphereCollision final : public RunProblem {
     impactor_.velocity = Vec3(v[0], v[1], v[2]);
     const double gap_m = impactor.number("gap_m", spacing_m_, 0.0, 1e6);
     impactor.finish();
-    if (impactor_.velocity.norm() <= 0.0) impactor.fail("velocity_m_s", "a non-zero velocity");
+    check_body_speed(impactor, "velocity_m_s", impactor_.velocity.norm());
     impactor_.material = 1;
     // The impactor starts above the target, on the side it comes from.
     impactor_.centre = -impactor_.velocity.normalized() * (target_.radius_m + impactor_.radius_m + gap_m);

@@ -30,3 +30,14 @@ class ProgressLine {
 };
 
 }  // namespace deflect::solver::run
+
+namespace deflect::solver::run {
+
+/// Before a run touches `run_dir`: throws ConfigError naming the first file there that the run would
+/// delete or overwrite although deflect did not write it (a fresh run clears checkpoint/, snapshots/,
+/// history.h5(.csv) and result.json; a restart only result.json; both rewrite run.json). deflect's files
+/// are recognised by name and, where cheap, content (HDF5 signature, the history's CSV header, a JSON
+/// object). The spec itself may be run_dir/run.json. Nothing is changed.
+void check_run_folder_is_ours(const std::string& run_dir, const std::string& spec_path, bool restart);
+
+}  // namespace deflect::solver::run

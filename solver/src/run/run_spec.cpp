@@ -1,5 +1,7 @@
 #include "deflect/solver/run_spec.hpp"
 
+#include "deflect/solver/materials/material.hpp"
+
 #include <filesystem>
 #include <limits>
 #include <set>
@@ -87,6 +89,17 @@ RunSpec run_spec_from_json(const nlohmann::json& document, const std::string& pa
   }
   spec.numerics = numerics_from_json(root.section("numerics"));
   return spec;
+}
+
+void check_run_spec_without_setup(const nlohmann::json& document, const std::string& path, const std::string& base_dir) {
+  const RunSpec spec = run_spec_from_json(document, path, base_dir);
+  for (const char* body : {"target", "impactor"}) {
+    const auto found = spec.document.find(body);
+    if (found == spec.document.end() || !found->is_object()) continue;
+    const auto material = found->find("material");
+    if (material == found->end() || !material->is_object()) continue;
+    (void)material_from_json(ConfigSection(*material, path, std::string("/") + body + "/material"));
+  }
 }
 
 RunSpec load_run_spec(const std::string& path) {

@@ -10,10 +10,12 @@
 #include "run/run_folder.hpp"
 #include "run/run_problem.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <filesystem>
+#include <iostream>
 #include <optional>
 #include <sstream>
 
@@ -124,6 +126,30 @@ nlohmann::json failed_metrics(double time) {
   return m;
 }
 
+// The checkpoints of `dir` (deflect's ckpt_<step>.h5 names), highest step first.
+std::vector<std::string> checkpoints_newest_first(const std::string& dir) {
+  std::vector<std::pair<std::string, std::string>> found;  // (name, path): fixed-width steps sort by name
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return {};
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.size() != 18 || name.rfind("ckpt_", 0) != 0 || name.substr(15) != ".h5") continue;
+    if (!std::all_of(name.begin() + 5, name.begin() + 15, [](char c) { return c >= '0' && c <= '9'; })) continue;
+    found.emplace_back(name, entry.path().string());
+  }
+  std::sort(found.rbegin(), found.rend());
+  std::vector<std::string> paths;
+  for (auto& [name, path] : found) paths.push_back(std::move(path));
+  return paths;
+}
+
+// A metric is null where it cannot be computed; a non-finite number is a broken run.
+std::optional<std::string> first_non_finite_metric(const nlohmann::json& metrics) {
+  for (const auto& [key, value] : metrics.items())
+    if (value.is_number_float() && !std::isfinite(value.get<double>())) return key;
+  return std::nullopt;
+}
+
 }  // namespace
 
 const char* status_name(RunStatus status) {
@@ -151,18 +177,32 @@ SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
   const RunSpec spec = load_run_spec(request.spec_path);
   const auto problem = run::make_run_problem(spec, comm);
   const nlohmann::json resolved = spec.resolved();
-  const std::string run_dir =
-      request.out_dir.empty() ? fs::absolute(request.spec_path).parent_path().string() : request.out_dir;
+  // No default folder: the spec's own folder (the old default) put runs among the user's configs.
+  if (request.out_dir.empty()) throw ConfigError(request.spec_path + ": no run folder given (--out DIR)");
+  const std::string run_dir = request.out_dir;
   const RunPaths paths(run_dir);
 
   std::optional<LoadedCheckpoint> loaded;
   if (request.restart) {
-    if (const auto newest = newest_checkpoint(paths.checkpoints, comm)) {
-      loaded = read_checkpoint(*newest, comm);
-      check_restart_compatible(loaded->content.spec, resolved, spec.path, *newest);
+    // Newest first; one that cannot be read (a junk or damaged file) is skipped, saying so, in favour
+    // of the next older one. Every rank reads the same file, so every rank skips the same ones.
+    for (const auto& candidate : checkpoints_newest_first(paths.checkpoints)) {
+      try {
+        loaded = read_checkpoint(candidate, comm);
+      } catch (const std::exception& error) {
+        if (rank == 0)
+          std::cerr << "deflect: skipping checkpoint " << candidate << " (" << error.what()
+                    << "); trying the next older one\n";
+        continue;
+      }
+      check_restart_compatible(loaded->content.spec, resolved, spec.path, candidate);
+      if (rank == 0 && candidate != checkpoints_newest_first(paths.checkpoints).front())
+        std::cerr << "deflect: restarting from " << candidate << " (the newest readable checkpoint)\n";
+      break;
     }
   }
 
+  run::check_run_folder_is_ours(run_dir, spec.path, loaded.has_value());
   if (rank == 0) {
     fs::create_directories(run_dir);
     remove_previous_outputs(paths, loaded.has_value());
@@ -207,6 +247,15 @@ SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
       std::vector<double> row{simulation.time()};
       for (double value : problem->sample(simulation)) row.push_back(value);
       row.insert(row.end(), {static_cast<double>(simulation.step_count()), simulation.dt(), wall_time()});
+      // A diagnostic that is no longer a number (overflowed energy, a NaN velocity) ends the run: nothing
+      // after it could be trusted, and a run must not "finish" with a null ΔV.
+      for (std::size_t k = 0; k < row.size(); ++k) {
+        if (std::isfinite(row[k])) continue;
+        std::ostringstream why;
+        why << "diagnostic '" << columns[k].name << "' is not finite (" << row[k] << ") at t = " << simulation.time()
+            << " s, step " << simulation.step_count() << " (history column " << k + 1 << ")";
+        throw SimulationError(why.str());
+      }
       history.append(row);
       loop.history_last_step = simulation.step_count();
       loop.history_next_index = next_index(simulation.time(), controls.history_interval_s);
@@ -259,6 +308,8 @@ SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
     if (controls.snapshot_interval_s > 0.0) write_snapshot_if_due(true);
     if (controls.final_checkpoint) checkpoint();
     metrics = problem->final_metrics(simulation);
+    if (const auto bad = first_non_finite_metric(metrics))
+      throw SimulationError("final metric '" + *bad + "' is not finite at t = " + std::to_string(simulation.time()) + " s");
   } catch (const StopRequested&) {
     status = RunStatus::stopped;
     reason = "stop requested (SIGTERM or the launcher) at t = " + std::to_string(simulation.time()) + " s";

@@ -88,4 +88,13 @@ struct CampaignConfig {
 /// `parameters` are in the campaign's axis order.
 [[nodiscard]] nlohmann::json make_run_spec(const CampaignConfig& config, const std::vector<double>& parameters);
 
+/// Runs the solver's own spec reader (solver::check_run_spec_without_setup) on the run template with
+/// each axis of each phase at its min and at its max (the other axes at a point the phase's constraints
+/// allow; an end no point reaches is skipped), so that an
+/// axis range the solver refuses, or a binding to a key it does not read, fails `campaign new` instead
+/// of every run. Only for templates `deflect solve` runs: those with a "problem" section, or whose
+/// launcher runs deflect itself (local or slurm without a "command"). Throws solver::ConfigError naming
+/// the config, the axis end and the solver's own message.
+void check_template_at_axis_ends(const CampaignConfig& config);
+
 }  // namespace deflect::campaign

@@ -49,7 +49,17 @@ class ConfigSection {
   const nlohmann::json* lookup(const std::string& key);
 };
 
-/// Parses a JSON file; a syntax error names the file, line and column.
+/// The largest speed a spec may give a body: 1 % of the speed of light. The solver is Newtonian; at
+/// 0.01 c the relativistic correction to the kinetic energy is 3/4 (v/c)^2 = 7.5e-5 of it, at 0.1 c
+/// already 0.8 %. (Real impacts are below 1e5 m/s; a faster value is a unit slip.)
+inline constexpr double max_body_speed_m_s = 0.01 * 299792458.0;
+
+/// Refuses (ConfigError naming file, pointer and range) a speed that is zero, not finite or not below
+/// max_body_speed_m_s.
+void check_body_speed(const ConfigSection& section, const std::string& key, double speed_m_s);
+
+/// Parses a JSON file; a syntax error names the file, line and column, a key given twice in one object
+/// is refused naming its JSON pointer. All failures are ConfigError.
 nlohmann::json read_json_file(const std::string& path);
 
 }  // namespace deflect::solver

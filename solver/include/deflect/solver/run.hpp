@@ -13,7 +13,7 @@ namespace deflect::solver {
 
 struct SolveRequest {
   std::string spec_path;               // the run spec (JSON)
-  std::string out_dir;                 // run folder; empty: the folder of spec_path
+  std::string out_dir;                 // run folder (required: an empty one is a ConfigError)
   bool restart = false;                // continue from the newest checkpoint in out_dir/checkpoint (if any)
   std::function<bool()> should_stop;   // polled after every step (any rank true stops all); may be empty
   bool progress = false;               // a progress line on stderr when rank 0's stderr is a terminal

@@ -46,4 +46,10 @@ RunSpec load_run_spec(const std::string& path);
 /// The same from a parsed document (`path` names it in errors; `base_dir` resolves relative files).
 RunSpec run_spec_from_json(const nlohmann::json& document, const std::string& path, const std::string& base_dir);
 
+/// The checks of a spec that build nothing: run_spec_from_json, then the material reader on
+/// /target/material and /impactor/material (where they are objects). A campaign's `campaign new`
+/// runs it on its template with each axis at both ends, so a binding to a key no reader knows, or an
+/// axis range a material refuses, is found before any run. Throws ConfigError.
+void check_run_spec_without_setup(const nlohmann::json& document, const std::string& path, const std::string& base_dir);
+
 }  // namespace deflect::solver
