@@ -59,12 +59,10 @@ void register_report_command(CLI::App& app) {
       const auto summary = write_report(*options);
       std::cout << "deflect report: " << options->output_path << " (" << summary.runs << " runs, " << summary.successful
                 << " successful, " << summary.plots << " plots, " << summary.bytes / 1024 << " KiB)\n";
-    } catch (const db::NotFoundError& e) {
-      std::cerr << "deflect report: " << e.what() << "\n";
-      throw CLI::RuntimeError(2);
     } catch (const db::DbError& e) {
+      // As for query and status: a database that is missing, foreign or damaged exits 1.
       std::cerr << "deflect report: " << e.what() << "\n";
-      throw CLI::RuntimeError(2);
+      throw CLI::RuntimeError(1);
     } catch (const std::exception& e) {
       std::cerr << "deflect report: error: " << e.what() << "\n";
       throw CLI::RuntimeError(1);

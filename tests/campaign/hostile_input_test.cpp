@@ -402,6 +402,43 @@ std::vector<Case> campaign_and_data_cases() {
          return std::vector<std::string>{"extrapolate", str(dir / "run")};
        },
        2, {"{dir}/run", "no history.h5"}},
+      {"extrapolate a history.h5 that is not HDF5",
+       [](const fs::path& dir) {
+         write_text(dir / "run" / "history.h5", "not an HDF5 file\n");
+         return std::vector<std::string>{"extrapolate", str(dir / "run")};
+       },
+       1, {"{dir}/run/history.h5"}},
+      {"campaign new --db naming a folder",
+       [](const fs::path& dir) {
+         write_json(dir / "c.json", hostile::demo_tiny_campaign());
+         fs::create_directories(dir / "dbdir");
+         return std::vector<std::string>{"campaign", "new", str(dir / "c.json"), "--db", str(dir / "dbdir")};
+       },
+       1, {"{dir}/dbdir", "is a folder"}},
+      {"campaign new of a config that is a folder",
+       [](const fs::path& dir) {
+         fs::create_directories(dir / "c.json");
+         return std::vector<std::string>{"campaign", "new", str(dir / "c.json"), "--db", str(dir / "c.sqlite")};
+       },
+       2, {"{dir}/c.json"}},
+      {"campaign new of a run spec without a campaign section",
+       [](const fs::path& dir) {
+         write_json(dir / "c.json", hostile::demo_tiny_spec());
+         return std::vector<std::string>{"campaign", "new", str(dir / "c.json"), "--db", str(dir / "c.sqlite")};
+       },
+       2, {"{dir}/c.json", "/campaign"}},
+      {"campaign status on a 0-byte file",
+       [](const fs::path& dir) {
+         write_text(dir / "empty.sqlite", "");
+         return std::vector<std::string>{"campaign", "status", "--db", str(dir / "empty.sqlite")};
+       },
+       1, {"{dir}/empty.sqlite", "empty file"}},
+      {"report on a text file",
+       [](const fs::path& dir) {
+         write_text(dir / "notes.sqlite", "these are my notes\n");
+         return std::vector<std::string>{"report", "--db", str(dir / "notes.sqlite"), "-o", str(dir / "r.html")};
+       },
+       1, {"{dir}/notes.sqlite", "not a deflect database"}},
       {"extrapolate a history with a NaN row",
        [](const fs::path& dir) {
          write_text(dir / "run" / "history.h5.csv",

@@ -52,6 +52,14 @@ TEST_CASE("status: counts per scan, successes and ETA", "[status]") {
   campaign::write_status(json, status, campaign::OutputFormat::json);
   std::cout << table.str();
   CHECK(nlohmann::json::parse(json.str()).at("totals").at("successes") == 1);
+  // Scans are numbered from 1, as `campaign run` numbers them in its live line and JSON events.
+  const auto scans = nlohmann::json::parse(json.str()).at("scans");
+  CHECK(scans.at(0).at("scan") == 1);
+  CHECK(scans.at(1).at("scan") == 2);
+  std::ostringstream csv;
+  campaign::write_status(csv, status, campaign::OutputFormat::csv);
+  CHECK_THAT(csv.str(), Catch::Contains("\n1,") && Catch::Contains("\n2,") && !Catch::Contains("\n0,"));
+  CHECK_THAT(table.str(), Catch::Contains("\n1     ") && !Catch::Contains("\n0     "));
   CHECK(table.str().find("pid") != std::string::npos);  // the memory store holds the writer lock
 }
 
