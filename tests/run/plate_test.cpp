@@ -223,7 +223,8 @@ TEST_CASE("sphere_plate refuses bad keys naming the JSON pointer", "[run][plate]
   CHECK_THAT(refusal(overlapping), Catch::Contains("/impactor/centre_m: expected a sphere that shares no lattice point"));
   auto still = spec;
   still["impactor"]["velocity_m_s"] = {0, 0, 0};
-  CHECK_THAT(refusal(still), Catch::Contains("/impactor/velocity_m_s: expected a non-zero velocity"));
+  CHECK_THAT(refusal(still), Catch::Contains("/impactor/velocity_m_s: expected a velocity of magnitude in (0, ") &&
+                                 Catch::Contains("got [0,0,0]"));
   auto bad_strength = spec;
   bad_strength["target"]["material"]["strength"]["Y"] = 1e8;
   CHECK_THAT(refusal(bad_strength), Catch::Contains("/target/material/strength/Y"));
