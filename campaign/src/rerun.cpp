@@ -79,8 +79,12 @@ TemplateOverride parse_override(const std::string& text) {
   const std::string value = text.substr(eq + 1);
   try {
     o.value = json::parse(value);
-  } catch (const json::parse_error& e) {
-    throw std::invalid_argument("--set " + o.pointer + ": the value " + value + " is not JSON (" + e.what() +
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers beyond a double (1e400)
+    // nlohmann's text without its "[json.exception.parse_error.101] " tag.
+    std::string why = e.id == 406 ? "a number outside the range of a double" : e.what();
+    if (const auto tag_end = why.find("] "); why.rfind("[json.exception", 0) == 0 && tag_end != std::string::npos)
+      why.erase(0, tag_end + 2);
+    throw std::invalid_argument("--set " + o.pointer + ": the value " + value + " is not JSON (" + why +
                                 "); strings need their quotes, e.g. --set " + o.pointer + "='\"granite\"'");
   }
   return o;

@@ -402,6 +402,20 @@ std::vector<Case> campaign_and_data_cases() {
          return std::vector<std::string>{"extrapolate", str(dir / "run")};
        },
        2, {"{dir}/run", "no history.h5"}},
+      {"rerun --set with a number beyond a double",
+       [](const fs::path& dir) {
+         make_database(dir);
+         return std::vector<std::string>{"campaign", "rerun", "--db", str(dir / "c.sqlite"), "--runs", "1",
+                                         "--set", "/target/material/strength/Y_s0_Pa=1e400"};
+       },
+       2, {"--set /target/material/strength/Y_s0_Pa", "1e400"}},
+      {"rerun --set with a bare word",
+       [](const fs::path& dir) {
+         make_database(dir);
+         return std::vector<std::string>{"campaign", "rerun", "--db", str(dir / "c.sqlite"), "--runs", "1",
+                                         "--set", "/target/material/eos/material=granite"};
+       },
+       2, {"--set /target/material/eos/material", "strings need their quotes"}},
       {"extrapolate a history.h5 that is not HDF5",
        [](const fs::path& dir) {
          write_text(dir / "run" / "history.h5", "not an HDF5 file\n");
@@ -464,6 +478,7 @@ TEST_CASE("hostile input: every case is refused with its exit code, file and pla
   for (auto part : {folder_and_cli_cases(), campaign_and_data_cases()})
     cases.insert(cases.end(), part.begin(), part.end());
   CHECK(cases.size() >= 60);
+  std::cout << "hostile input catalogue: " << cases.size() << " cases\n";
   TempDir root("hostile");
   std::set<std::string> names;
   for (std::size_t k = 0; k < cases.size(); ++k) {
