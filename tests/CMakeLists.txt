@@ -60,3 +60,6 @@ endif()
 # Cross-process checks: serial vs. mpirun -np 2 (tests/mpi), parallel HDF5 (tests/mpi_io).
 include(${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_tests.cmake)
 add_subdirectory(mpi_io)
+
+# Fuzz targets: their corpora replayed as tests (scripts/fuzz.sh runs them under libFuzzer).
+add_subdirectory(fuzz)

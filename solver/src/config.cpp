@@ -43,7 +43,12 @@ double ConfigSection::number(const std::string& key, double min, double max, boo
 
 double ConfigSection::number(const std::string& key, double fallback, double min, double max, bool min_inclusive) {
   const auto* value = lookup(key);
-  const std::string range = std::string(min_inclusive ? "[" : "(") + format_number(min) + ", " + format_number(max) + "]";
+  // Appended piecewise: GCC 12 warns falsely (-Wrestrict) on std::string&& + std::string&& at -O3.
+  std::string range = min_inclusive ? "[" : "(";
+  range += format_number(min);
+  range += ", ";
+  range += format_number(max);
+  range += "]";
   if (!value) return fallback;
   if (!value->is_number()) fail(key, "a number in " + range);
   const double x = value->get<double>();
@@ -133,8 +138,11 @@ void ConfigSection::finish() const {
 
 void check_body_speed(const ConfigSection& section, const std::string& key, double speed_m_s) {
   if (std::isfinite(speed_m_s) && speed_m_s > 0.0 && speed_m_s < max_body_speed_m_s) return;
-  section.fail(key, "a velocity of magnitude in (0, " + format_number(max_body_speed_m_s) +
-                        ") m/s (below 1 % of the speed of light: the solver is Newtonian)");
+  // Appended piecewise: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string&& at -O3.
+  std::string expected = "a velocity of magnitude in (0, ";
+  expected += format_number(max_body_speed_m_s);
+  expected += ") m/s (below 1 % of the speed of light: the solver is Newtonian)";
+  section.fail(key, expected);
 }
 
 }  // namespace deflect::solver

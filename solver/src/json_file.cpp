@@ -130,6 +130,15 @@ class StrictDomBuilder : public json::json_sax_t {
 
 }  // namespace
 
+nlohmann::json parse_json_text(const std::string& text, const std::string& name) {
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos)
+    throw ConfigError(name + ": the file is empty (expected a JSON object)");
+  json document;
+  StrictDomBuilder builder(document, name, text);
+  json::sax_parse(text, &builder);
+  return document;
+}
+
 nlohmann::json read_json_file(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw ConfigError(path + ": is a folder, expected a JSON file");
@@ -137,14 +146,7 @@ nlohmann::json read_json_file(const std::string& path) {
   if (!in) throw ConfigError(path + ": cannot open the file");
   std::ostringstream buffer;
   buffer << in.rdbuf();
-  const std::string text = buffer.str();
-  if (text.find_first_not_of(" \t\r\n") == std::string::npos)
-    throw ConfigError(path + ": the file is empty (expected a JSON object)");
-
-  json document;
-  StrictDomBuilder builder(document, path, text);
-  json::sax_parse(text, &builder);
-  return document;
+  return parse_json_text(buffer.str(), path);
 }
 
 }  // namespace deflect::solver

@@ -61,5 +61,7 @@ void check_body_speed(const ConfigSection& section, const std::string& key, doub
 /// Parses a JSON file; a syntax error names the file, line and column, a key given twice in one object
 /// is refused naming its JSON pointer. All failures are ConfigError.
 nlohmann::json read_json_file(const std::string& path);
+/// The same for text in memory; `name` stands for the file in messages.
+nlohmann::json parse_json_text(const std::string& text, const std::string& name);
 
 }  // namespace deflect::solver
