@@ -174,11 +174,11 @@ SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
   MPI_Comm_size(comm, &size);
 
   // Everything that can be refused is read before the run folder is touched.
+  // No default folder: the spec's own folder (the old default) put runs among the user's configs.
+  if (request.out_dir.empty()) throw ConfigError(request.spec_path + ": no run folder given (--out DIR)");
   const RunSpec spec = load_run_spec(request.spec_path);
   const auto problem = run::make_run_problem(spec, comm);
   const nlohmann::json resolved = spec.resolved();
-  // No default folder: the spec's own folder (the old default) put runs among the user's configs.
-  if (request.out_dir.empty()) throw ConfigError(request.spec_path + ": no run folder given (--out DIR)");
   const std::string run_dir = request.out_dir;
   const RunPaths paths(run_dir);
 
@@ -186,7 +186,8 @@ SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
   if (request.restart) {
     // Newest first; one that cannot be read (a junk or damaged file) is skipped, saying so, in favour
     // of the next older one. Every rank reads the same file, so every rank skips the same ones.
-    for (const auto& candidate : checkpoints_newest_first(paths.checkpoints)) {
+    const auto candidates = checkpoints_newest_first(paths.checkpoints);
+    for (const auto& candidate : candidates) {
       try {
         loaded = read_checkpoint(candidate, comm);
       } catch (const std::exception& error) {
@@ -196,7 +197,7 @@ SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
         continue;
       }
       check_restart_compatible(loaded->content.spec, resolved, spec.path, candidate);
-      if (rank == 0 && candidate != checkpoints_newest_first(paths.checkpoints).front())
+      if (rank == 0 && candidate != candidates.front())
         std::cerr << "deflect: restarting from " << candidate << " (the newest readable checkpoint)\n";
       break;
     }
@@ -306,10 +307,11 @@ SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
     });
     if (loop.history_last_step != simulation.step_count()) write_history_row();
     if (controls.snapshot_interval_s > 0.0) write_snapshot_if_due(true);
-    if (controls.final_checkpoint) checkpoint();
+    // Checked before the final checkpoint, so a broken end state is not kept as one.
     metrics = problem->final_metrics(simulation);
     if (const auto bad = first_non_finite_metric(metrics))
       throw SimulationError("final metric '" + *bad + "' is not finite at t = " + std::to_string(simulation.time()) + " s");
+    if (controls.final_checkpoint) checkpoint();
   } catch (const StopRequested&) {
     status = RunStatus::stopped;
     reason = "stop requested (SIGTERM or the launcher) at t = " + std::to_string(simulation.time()) + " s";
