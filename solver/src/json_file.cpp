@@ -53,7 +53,10 @@ class StrictDomBuilder : public json::json_sax_t {
   bool string(string_t& value) override { return add(json(std::move(value))); }
   bool binary(binary_t& value) override { return add(json::binary(std::move(value))); }
 
-  bool start_object(std::size_t) override { return open(json::object()); }
+  bool start_object(std::size_t) override {
+    check_depth();
+    return open(json::object());
+  }
   bool key(string_t& key) override {
     Frame& frame = stack_.back();
     if (frame.node->contains(key)) {
@@ -64,7 +67,10 @@ class StrictDomBuilder : public json::json_sax_t {
     return true;
   }
   bool end_object() override { return close(); }
-  bool start_array(std::size_t) override { return open(json::array()); }
+  bool start_array(std::size_t) override {
+    check_depth();
+    return open(json::array());
+  }
   bool end_array() override { return close(); }
 
   // `offset` counts the bytes read up to the offending token, also for errors (e.g. 1e400) whose
@@ -88,6 +94,22 @@ class StrictDomBuilder : public json::json_sax_t {
     json* node;
     std::string key;  // the key whose value comes next (objects)
   };
+
+  // nlohmann's copy and comparison recurse: a document nested 200,000 deep overflows the stack
+  // (a run spec is copied). deflect's own files nest fewer than ten levels.
+  static constexpr std::size_t max_depth = 256;
+  void check_depth() const {
+    if (stack_.size() < max_depth) return;
+    throw ConfigError(path_ + ": " + (stack_.empty() ? std::string("/") : pointer_of_top()) +
+                      ": nested deeper than " + std::to_string(max_depth) + " levels");
+  }
+  std::string pointer_of_top() const {
+    std::string out = pointer();
+    const Frame& top = stack_.back();
+    out += '/';
+    out += top.node->is_object() ? escape_pointer_token(top.key) : std::to_string(top.node->size());
+    return out;
+  }
 
   json* slot() {
     if (stack_.empty()) return &root_;

@@ -78,6 +78,13 @@ Case run_folder_case(std::string name, std::string file, std::string content) {
           2, {"{dir}/out/" + file, "not a file deflect wrote"}};
 }
 
+// {"a":{"a":...1...}}: nlohmann's copy and comparison recurse, so this overflowed the stack before.
+std::string nested_objects(std::size_t depth) {
+  std::string text;
+  for (std::size_t i = 0; i < depth; ++i) text += "{\"a\":";
+  return text + "1" + std::string(depth, '}');
+}
+
 std::vector<Case> spec_cases() {
   auto set = [](std::string pointer, json value) {
     return [pointer, value](json& spec) { spec[json::json_pointer(pointer)] = value; };
@@ -173,6 +180,9 @@ std::vector<Case> spec_cases() {
       raw_spec_case("text after the object", "{\"controls\": {}} trailing", {"line 1", "not valid JSON"}),
       raw_spec_case("binary junk", std::string("\x89PNG\r\n\x1a\n\0\0", 10), {"line 1", "not valid JSON"}),
       raw_spec_case("a number", "42", {"expected a JSON object"}),
+      raw_spec_case("objects nested 200,000 deep", nested_objects(200000), {"/a/a/a/a", "nested deeper than 256 levels"}),
+      raw_spec_case("arrays nested 1,000,000 deep", std::string(1000000, '[') + std::string(1000000, ']'),
+                    {"/0/0/0/0", "nested deeper than 256 levels"}),
   };
 }
 

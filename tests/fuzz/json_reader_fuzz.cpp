@@ -1,7 +1,7 @@
 // libFuzzer target (scripts/fuzz.sh) and corpus replay (CTest "fuzz: ..."): deflect's strict JSON
 // reader against nlohmann's own parser. Whatever the input, the strict reader either returns exactly
 // the document nlohmann builds, or refuses with a ConfigError naming the file; it refuses input that
-// nlohmann accepts only for a key given twice in one object.
+// nlohmann accepts only for a key given twice in one object or nesting deeper than it allows.
 #include "deflect/solver/config.hpp"
 
 #include <cstdint>
@@ -28,7 +28,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!plain_accepts || strict != plain) std::abort();
   } else {
     if (refusal.rfind("fuzz.json: ", 0) != 0) std::abort();
-    if (plain_accepts && refusal.find("appears twice") == std::string::npos) std::abort();
+    if (plain_accepts && refusal.find("appears twice") == std::string::npos &&
+        refusal.find("nested deeper than") == std::string::npos)
+      std::abort();
   }
   return 0;
 }
