@@ -213,6 +213,33 @@ std::vector<Case> folder_and_cli_cases() {
       run_folder_case("a history.h5.csv of another program", "history.h5.csv", "a,b\n1,2\n"),
       run_folder_case("a result.json of another program", "result.json", "{\"score\": 3}"),
       run_folder_case("a run.json that is not a run spec", "run.json", "{\"notes\": \"mine\"}"),
+      {"a shape file that is empty",
+       [](const fs::path& dir) {
+         auto spec = hostile::demo_tiny_spec();
+         write_text(dir / "empty.obj", "");
+         spec["problem"]["shape"]["file"] = str(dir / "empty.obj");
+         write_json(dir / "spec.json", spec);
+         return std::vector<std::string>{"solve", str(dir / "spec.json"), "--out", str(dir / "out")};
+       },
+       2, {"{dir}/spec.json", "/problem/shape/file"}},
+      {"a shape file of text",
+       [](const fs::path& dir) {
+         auto spec = hostile::demo_tiny_spec();
+         write_text(dir / "shape.obj", "this is not a mesh\nv 1 2\nf 1 2 3\n");
+         spec["problem"]["shape"]["file"] = str(dir / "shape.obj");
+         write_json(dir / "spec.json", spec);
+         return std::vector<std::string>{"solve", str(dir / "spec.json"), "--out", str(dir / "out")};
+       },
+       2, {"{dir}/spec.json", "/problem/shape/file"}},
+      {"a shape file that is a folder",
+       [](const fs::path& dir) {
+         auto spec = hostile::demo_tiny_spec();
+         fs::create_directories(dir / "shape.obj");
+         spec["problem"]["shape"]["file"] = str(dir / "shape.obj");
+         write_json(dir / "spec.json", spec);
+         return std::vector<std::string>{"solve", str(dir / "spec.json"), "--out", str(dir / "out")};
+       },
+       2, {"{dir}/spec.json", "/problem/shape/file"}},
       {"--out names a file",
        [](const fs::path& dir) {
          write_json(dir / "spec.json", hostile::demo_tiny_spec());
