@@ -120,14 +120,29 @@ Store Store::open(const std::string& path, const OpenOptions& options) {
   Store store(std::move(impl));
   if (!options.read_only && version < current_schema_version) {
     // The whole migration is one transaction: a crash leaves the old version intact.
-    detail::exec(store.impl_->db, "BEGIN IMMEDIATE");
     try {
-      const std::string created_by = std::string("deflect ") + version_string + " (" + git_revision + ")";
-      detail::migrate(store.impl_->db, empty ? 0 : version, current_schema_version, created_by);
-      detail::exec(store.impl_->db, "COMMIT");
-    } catch (...) {
-      detail::exec(store.impl_->db, "ROLLBACK");
-      throw;
+      detail::exec(store.impl_->db, "BEGIN IMMEDIATE");
+      try {
+        const std::string created_by = std::string("deflect ") + version_string + " (" + git_revision + ")";
+        detail::migrate(store.impl_->db, empty ? 0 : version, current_schema_version, created_by);
+        detail::exec(store.impl_->db, "COMMIT");
+      } catch (...) {
+        // After SQLITE_FULL or an I/O error SQLite may have rolled back already; a failing ROLLBACK
+        // must not replace the error that says why.
+        sqlite3_exec(store.impl_->db, "ROLLBACK", nullptr, nullptr, nullptr);
+        throw;
+      }
+    } catch (const DbError& e) {
+      // A database this call created is removed again: a failed `campaign new` leaves no empty file.
+      if (!exists) {
+        sqlite3_close(store.impl_->db);
+        store.impl_->db = nullptr;
+        for (const char* suffix : {"", "-wal", "-shm", "-journal"}) std::filesystem::remove(path + suffix, ec);
+      }
+      const std::string why = e.what();
+      const bool disk = why.find("disk") != std::string::npos;
+      throw DbError(path + ": " + (empty ? "cannot create the database: " : "cannot migrate the database: ") + why +
+                    (disk ? " (is the disk full, or over a quota or file size limit?)" : ""));
     }
   }
   if (!options.read_only && options.writer_lock) store.acquire_writer_lock(options.stale_lock_after_s);
