@@ -265,8 +265,7 @@ void Simulation::reschedule_active(std::int64_t now) {
   }
 }
 
-void Simulation::exchange_pair_impulses(bool closing) {
-  // (The name's flag says whether this sync point closes steps: false only at the very start.)
+void Simulation::exchange_pair_impulses() {
   const std::size_t n = store_.n_owned();
   const auto& m = store_.get<field::Mass>();
   const auto& closing_half = store_.get<field::ClosingHalfStep>();
@@ -290,12 +289,11 @@ void Simulation::exchange_pair_impulses(bool closing) {
   // One pass in list order: the sums do not depend on the thread count.
   for (std::size_t k = 0; k < visited.size(); ++k) {
     if (!visited[k]) continue;
-    const std::uint32_t a = listed_pairs_.first[k], b = listed_pairs_.second[k];
-    const std::uint32_t ri = listed_pairs_.receiver(a, n), rj = listed_pairs_.receiver(b, n);
-    const std::uint32_t i = a, j = b;
+    const std::uint32_t i = listed_pairs_.first[k], j = listed_pairs_.second[k];
+    const std::uint32_t ri = listed_pairs_.receiver(i, n), rj = listed_pairs_.receiver(j, n);
     // The pair's half steps are those of its finer member: the smaller of the two (infinite for a
     // member not at this sync point; at least one member is).
-    const double w_close = closing ? std::min(closing_half[i], closing_half[j]) : 0.0;
+    const double w_close = std::min(closing_half[i], closing_half[j]);
     const double w_open = std::min(opening_half[i], opening_half[j]);
     const Vec3& f = pair_exchange_.force[k];
     if (ri < n) {
@@ -339,7 +337,7 @@ void Simulation::exchange_pair_impulses(bool closing) {
 }
 
 void Simulation::open_first_base_step() {
-  // After initialise(): every particle starts its first step; nothing closes.
+  // After initialise(): every particle starts its first step; nothing closes (closing halves 0).
   plan_base_step();
   const std::size_t n = store_.n_owned();
   const double tick = std::ldexp(base_dt_, -numerics_.time_bins.max_bins);
@@ -351,7 +349,7 @@ void Simulation::open_first_base_step() {
     opening_half[i] = 0.5 * static_cast<double>(end[i]) * tick;
   }
   domain_.update_ghosts<field::ClosingHalfStep, field::OpeningHalfStep>(store_);
-  exchange_pair_impulses(false);
+  exchange_pair_impulses();
   const auto& impulses = thread_scratch<Impulses>();
   const HalfState half{store_, numerics_.density == DensityMode::continuity, has_solids_, density_floor_};
   auto& v_half = store_.get<field::VelocityHalf>();
@@ -387,7 +385,6 @@ void Simulation::step_binned() {
 
   statistics_.substeps = 0;
   statistics_.particle_updates = 0;
-  int finest_bin = 0;
   std::int64_t now = 0;
   while (now < ticks) {
     const double tick = std::ldexp(base_dt_, -max_bins);
@@ -408,7 +405,6 @@ void Simulation::step_binned() {
     for (std::size_t i = 0; i < store_.n_owned(); ++i) {
       active_[i] = end[i] == next;
       active_count += active_[i];
-      finest_bin = std::max(finest_bin, static_cast<int>(bin[i]));
     }
     full_sync_ = next == ticks;
     all_active_ = full_sync_;  // every step ends at the base step's end
@@ -429,7 +425,7 @@ void Simulation::step_binned() {
     for (std::size_t i = 0; i < n; ++i)
       opening_half[i] = active_[i] ? 0.5 * static_cast<double>(end[i] - start[i]) * next_tick : kNotAtSync;
     domain_.update_ghosts<field::ClosingHalfStep, field::OpeningHalfStep>(store_);
-    exchange_pair_impulses(true);
+    exchange_pair_impulses();
     const auto& impulses = thread_scratch<Impulses>();
     // Close: the pair impulses for everyone, the own kick of the particles at the sync point.
     parallel_for(n, [&](std::size_t i) {
@@ -457,7 +453,6 @@ void Simulation::step_binned() {
   all_active_ = full_sync_ = true;
   ++step_;
   dt_ = base_dt_;
-  statistics_.finest_bin = static_cast<int>(domain_.max(static_cast<double>(finest_bin)));
 }
 
 }  // namespace deflect::solver

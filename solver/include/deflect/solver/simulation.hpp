@@ -43,7 +43,6 @@ struct StepStatistics {
   // Individual time steps (numerics.time_bins); without them one sub-step updates every particle.
   long substeps = 0;                // derivative evaluations (sync points) of the last step
   std::size_t particle_updates = 0; // owned particles updated over the last step (this rank)
-  int finest_bin = 0;               // finest bin in use during the last step (all ranks)
   long woken = 0;                   // particles whose step the limiter cut short (this rank, since initialise)
   long bins_over_cfl = 0;           // steps clamped to the finest bin above their own limit (this rank)
   std::uint64_t total_particle_updates = 0;  // owned particles updated since initialise()/resume() (this rank)
@@ -108,7 +107,7 @@ class Simulation {
   /// Applies every visited pair's exchange to both members, weighted by the half steps of the
   /// member that integrates the pair (the finer one): the closing half of its ending step, then
   /// the opening half of its next (time_bins.cpp).
-  void exchange_pair_impulses(bool closing);
+  void exchange_pair_impulses();
   void open_first_base_step();
   /// Flags the ghosts whose step ends at this sync point (their owners' StepEndTick came with the
   /// halo); returns the flags of owned particles and ghosts.
