@@ -67,6 +67,21 @@ std::optional<std::string> unknown_command(CLI::App& app, int argc, char** argv)
   return std::nullopt;
 }
 
+// main() holds SIGTERM/SIGINT until the command is known. The commands that stop gracefully take a
+// held signal as their stop request (result.json "stopped" and exit 0 for `solve`, even during its
+// set-up); every other command gets the default action back.
+void release_held_stop_signals(int argc, char** argv) {
+  std::vector<std::string> words;
+  for (int i = 1; i < argc && words.size() < 2; ++i) {
+    const std::string word = argv[i];
+    if (word.empty() || word[0] == '-') break;
+    words.push_back(word);
+  }
+  const bool stops_gracefully =
+      (!words.empty() && words[0] == "solve") || (words.size() == 2 && words[0] == "campaign" && words[1] == "run");
+  solver::release_stop_signals(stops_gracefully);
+}
+
 }  // namespace
 
 int run_cli(int argc, char** argv) {
@@ -138,6 +153,7 @@ int run_cli(int argc, char** argv) {
     if (rank_of_world() == 0) std::cerr << "deflect: " << *unknown << "\n";
     return usage_error_exit_code;
   }
+  release_held_stop_signals(argc, argv);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

@@ -11,6 +11,7 @@
 #include <spawn.h>
 
 #include <chrono>
+#include <fstream>
 #include <iostream>
 #include <thread>
 
@@ -74,7 +75,52 @@ double history_difference(const std::string& a, const std::string& b, const std:
   return d.worst_relative;
 }
 
+// Waits until `pid` runs the deflect binary (after the shell's and env's execs) and holds SIGTERM
+// blocked: main() has started and MPI_Init and the set-up are still ahead of it.
+bool wait_until_holding_stop_signals(pid_t pid) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  const std::string proc = "/proc/" + std::to_string(pid);
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::error_code error;
+    const auto exe = fs::read_symlink(proc + "/exe", error);
+    if (!error && exe.filename() == "deflect") {
+      std::ifstream status(proc + "/status");
+      std::string line;
+      while (std::getline(status, line)) {
+        if (line.rfind("SigBlk:", 0) != 0) continue;
+        const unsigned long long blocked = std::stoull(line.substr(7), nullptr, 16);
+        if (blocked & (1ULL << (SIGTERM - 1))) return true;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  return false;
+}
+
 }  // namespace
+
+TEST_CASE("SIGTERM during start-up and set-up stops before the first step, and the restart runs it whole",
+          "[run][process]") {
+  ScratchDirectory scratch;
+  const std::string spec = scratch.file("spec.json");
+  write_json(spec, sphere_spec(2.5e-3));
+  const std::string whole = scratch.file("whole"), early = scratch.file("early");
+  REQUIRE(solve_command("'" + spec + "' --out '" + whole + "'") == 0);
+
+  const pid_t pid = spawn_solve(spec, early);
+  REQUIRE(wait_until_holding_stop_signals(pid));
+  REQUIRE(kill(pid, SIGTERM) == 0);
+  // Before the hold, a signal this early ended the process (143) with nothing written.
+  CHECK(wait_for(pid) == 0);
+  const auto result = read_json(early + "/result.json");
+  CHECK(result["status"] == "stopped");
+  CHECK(result["steps"] == 0);
+  CHECK(fs::exists(solver::checkpoint_path(early + "/checkpoint", 0)));
+
+  REQUIRE(solve_command("'" + spec + "' --out '" + early + "' --restart") == 0);
+  CHECK(read_json(early + "/result.json")["status"] == "finished");
+  CHECK(history_difference(whole, early, "SIGTERM in set-up, restart") <= 1e-9);
+}
 
 TEST_CASE("kill -9 mid-run then --restart gives the same history as an uninterrupted run", "[run][process]") {
   ScratchDirectory scratch;

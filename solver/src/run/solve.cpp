@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <pthread.h>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -150,6 +151,12 @@ std::optional<std::string> first_non_finite_metric(const nlohmann::json& metrics
   return std::nullopt;
 }
 
+// One reduction, so every rank takes the same decision.
+bool stop_requested_anywhere(const Domain& domain, const SolveRequest& request) {
+  const bool here = request.should_stop && request.should_stop();
+  return domain.sum(here ? 1.0 : 0.0) > 0.0;
+}
+
 }  // namespace
 
 const char* status_name(RunStatus status) {
@@ -167,6 +174,27 @@ void install_stop_signal_handlers() {
 }
 bool stop_signal_received() { return stop_signal_flag != 0; }
 void clear_stop_signal() { stop_signal_flag = 0; }
+
+namespace {
+sigset_t stop_signal_set() {
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  return signals;
+}
+}  // namespace
+
+void hold_stop_signals() {
+  const sigset_t signals = stop_signal_set();
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+}
+
+void release_stop_signals(bool install_handlers) {
+  if (install_handlers) install_stop_signal_handlers();
+  const sigset_t signals = stop_signal_set();
+  pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);
+}
 
 SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
   int rank = 0, size = 1;
@@ -283,6 +311,9 @@ SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
       measure_if_due();
       write_snapshot_if_due(false);
     }
+    // A stop requested during set-up (spec, particles, neighbours) is honoured before the first step,
+    // with a checkpoint of the initial state, as the contract promises for any SIGTERM.
+    if (stop_requested_anywhere(simulation.domain(), request)) throw StopRequested{};
     auto last_checkpoint_wall = Clock::now();
     simulation.advance_to(controls.t_end_s, [&](const Simulation& s) {
       if (due(s.time(), loop.history_next_index, controls.history_interval_s)) write_history_row();

@@ -42,4 +42,13 @@ void install_stop_signal_handlers();
 bool stop_signal_received();
 void clear_stop_signal();
 
+/// SIGTERM/SIGINT that arrive before a command knows what it is (process start, MPI_Init, argument
+/// parsing) are held, not acted on: `hold_stop_signals` blocks them in the calling thread (call it
+/// first in main, so threads that MPI_Init starts inherit the mask), `release_stop_signals` unblocks
+/// them. A command that stops gracefully (solve, campaign run) installs its handlers first, so a held
+/// signal becomes its stop request; any other command releases them to their default action, and a
+/// held signal then ends it as it would have without the hold.
+void hold_stop_signals();
+void release_stop_signals(bool install_handlers);
+
 }  // namespace deflect::solver
