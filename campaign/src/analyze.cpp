@@ -149,8 +149,9 @@ std::vector<Trend> fit_trends(const std::vector<QueryRow>& rows, const db::Campa
         x.push_back(log ? std::log10(it->second) : it->second);
         y.push_back(*value);
         std::optional<double> stderr_value;
-        if (row.metrics)
-          stderr_value = t.output == "beta" ? row.metrics->beta_inf_stderr : row.metrics->delta_v_inf_stderr_m_s;
+        // Only an extrapolated value has a standard error (outcome.hpp); an end value is exact.
+        if (row.metrics && t.output == "beta" && row.beta_extrapolated) stderr_value = row.metrics->beta_inf_stderr;
+        if (row.metrics && t.output != "beta" && row.delta_v_extrapolated) stderr_value = row.metrics->delta_v_inf_stderr_m_s;
         sd.push_back(options.perturb_by_stderr && stderr_value ? *stderr_value : std::nan(""));
       }
       try {

@@ -151,20 +151,12 @@ bool CampaignRunner::is_settled(const db::RunRecord& run) const {
   return db::is_final(run.state) || (run.state == db::RunState::failed && !retryable(run));
 }
 
-std::optional<double> CampaignRunner::outcome_of(const db::RunRecord& run) {
-  if (!db::is_final(run.state)) return std::nullopt;
+const RunJudgement& CampaignRunner::judgement_of(const db::RunRecord& run) {
+  static const RunJudgement unsettled;
+  if (!db::is_final(run.state)) return unsettled;
   if (const auto it = outcomes_.find(run.id); it != outcomes_.end()) return it->second;
-  std::optional<double> value;
-  if (const auto metrics = store_.metrics(run.id)) {
-    const auto fit = store_.fit(run.id, "delta_v");
-    if (fit && fit->trustworthy && metrics->delta_v_inf_m_s) {
-      value = metrics->delta_v_inf_m_s;
-    } else {
-      value = metrics->delta_v_m_s;  // no trustworthy extrapolation: the value at the end
-    }
-  }
-  outcomes_[run.id] = value;
-  return value;
+  return outcomes_[run.id] =
+             judge_run(campaign_, run, store_.metrics(run.id), store_.fit(run.id, "delta_v"), store_.fit(run.id, "beta"));
 }
 
 std::vector<db::ScanRecord> CampaignRunner::search_scans() const {
@@ -337,10 +329,8 @@ void CampaignRunner::report_progress() {
       case db::RunState::stopped_early: ++c.stopped_early; break;
       case db::RunState::failed: ++c.failed; break;
     }
-    if (run.state == db::RunState::finished) {
-      const auto value = outcome_of(run);
-      if (value && config_.in_window(*value)) ++c.successes;
-    }
+    if (!run.rerun_of && judgement_of(run).success()) ++c.successes;
+    if (!run.rerun_of && judgement_of(run).verdict == Verdict::undecided) ++c.undecided;
     if (run.wall_time_s) {
       wall_sum += *run.wall_time_s;
       ++wall_count;
@@ -412,8 +402,8 @@ CampaignSummary CampaignRunner::run() {
     switch (run.state) {
       case db::RunState::finished: {
         ++summary_.finished;
-        const auto value = outcome_of(run);
-        if (value && config_.in_window(*value) && !run.rerun_of) ++summary_.successes;
+        if (!run.rerun_of && judgement_of(run).success()) ++summary_.successes;
+        if (!run.rerun_of && judgement_of(run).verdict == Verdict::undecided) ++summary_.undecided;
         break;
       }
       case db::RunState::stopped_early: {
@@ -440,7 +430,9 @@ void print_summary(std::ostream& out, const CampaignSummary& s) {
       << s.scans << " scans, " << s.runs << " runs: " << s.finished << " finished, " << s.stopped_early
       << " stopped early, " << s.failed << " failed, " << s.active << " still active"
       << (s.reruns > 0 ? " (" + std::to_string(s.reruns) + " of them re-runs)" : std::string()) << "; " << s.successes
-      << " within the target window; simulated time saved by early stops " << s.simulated_time_saved_s
+      << " successful (trustworthy dV_inf within the target window)"
+      << (s.undecided > 0 ? ", " + std::to_string(s.undecided) + " undecided (dV_inf not trustworthy)" : std::string())
+      << "; simulated time saved by early stops " << s.simulated_time_saved_s
       << " s; wall time " << format_duration(s.wall_time_s) << "\n";
 }
 

@@ -86,7 +86,8 @@ void ProgressReporter::update(const ProgressCounts& c) {
   line << "scan " << c.scan << "/" << c.scans_total << " (" << c.phase << ") | done "
        << c.finished + c.stopped_early << " (" << c.stopped_early << " stopped early) | running "
        << c.running + c.submitted << " | queued " << c.planned << " | failed " << c.failed << " | hits "
-       << c.successes << " | ETA " << format_duration(c.eta_s);
+       << c.successes << (c.undecided > 0 ? " (+" + std::to_string(c.undecided) + " undecided)" : std::string())
+       << " | ETA " << format_duration(c.eta_s);
   const std::string text = line.str();
   if (style_ == LogStyle::live) {
     if (text == last_line_ && live_line_shown_) return;
@@ -105,6 +106,7 @@ void ProgressReporter::update(const ProgressCounts& c) {
         {{"scan", c.scan}, {"scans_total", c.scans_total}, {"phase", c.phase}, {"planned", c.planned},
          {"submitted", c.submitted}, {"running", c.running}, {"finished", c.finished},
          {"stopped_early", c.stopped_early}, {"failed", c.failed}, {"successes", c.successes},
+         {"undecided", c.undecided},
          {"eta_s", c.eta_s < 0 ? nlohmann::json(nullptr) : nlohmann::json(c.eta_s)}},
         text);
 }

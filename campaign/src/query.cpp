@@ -1,6 +1,8 @@
 // `deflect query`: rows, derived columns, filters and ranges (docs/query.md).
 #include "deflect/campaign/query.hpp"
 
+#include "deflect/campaign/outcome.hpp"
+
 #include "deflect/campaign/rerun.hpp"
 #include "deflect/solver/materials/material_table.hpp"
 
@@ -143,12 +145,6 @@ MaterialValues material_of(const nlohmann::json& spec, const db::Parameters& par
   return m;
 }
 
-// Successful: finished, and ΔV inside the campaign's target window.
-bool in_target_window(const db::CampaignRecord& campaign, std::optional<double> delta_v_m_s) {
-  if (!delta_v_m_s || !campaign.target_delta_v_m_s || !campaign.target_tolerance_m_s) return false;
-  return std::abs(*delta_v_m_s - *campaign.target_delta_v_m_s) <= *campaign.target_tolerance_m_s;
-}
-
 }  // namespace
 
 nlohmann::ordered_json QueryRow::columns(const std::vector<std::string>& axis_names) const {
@@ -190,6 +186,7 @@ nlohmann::ordered_json QueryRow::columns(const std::vector<std::string>& axis_na
   c["simulated_time_s"] = metric(&db::MetricsRecord::simulated_time_s);
   c["wall_time_s"] = number_or_null(run.wall_time_s);
   c["success"] = success;
+  c["verdict"] = verdict;
   c["run_dir"] = run.run_dir;
   return c;
 }
@@ -224,12 +221,14 @@ std::vector<QueryRow> load_rows(const db::Store& store, const db::CampaignRecord
       if (row.rerun) spec_maker = &rerun_makers.at(it->second.id);
     }
     row.metrics = store.metrics(run.id);
+    const auto judgement = judge_run(campaign, run, row.metrics, store.fit(run.id, "delta_v"), store.fit(run.id, "beta"));
     row.material = material_of(spec_maker->spec_for(run.parameters), run.parameters);
     if (row.metrics) {
       const auto& m = *row.metrics;
-      row.delta_v_extrapolated = m.delta_v_inf_m_s.has_value();
-      row.delta_v_m_s = m.delta_v_inf_m_s ? m.delta_v_inf_m_s : m.delta_v_m_s;
-      row.beta = m.beta_inf ? m.beta_inf : m.beta;
+      row.delta_v_extrapolated = judgement.delta_v.basis == DeltaVBasis::extrapolated;
+      row.delta_v_m_s = judgement.delta_v.value;
+      row.beta = judgement.beta.value;
+      row.beta_extrapolated = judgement.beta.basis == DeltaVBasis::extrapolated;
       row.initial_mass_kg = m.initial_asteroid_mass_kg;
       if (m.crater_width_x_m && m.crater_width_y_m)
         row.crater_width_m = 0.5 * (*m.crater_width_x_m + *m.crater_width_y_m);
@@ -240,7 +239,8 @@ std::vector<QueryRow> load_rows(const db::Store& store, const db::CampaignRecord
     row.poisson_ratio = campaign::poisson_ratio(row.material.bulk_modulus_Pa, row.material.G_s0_Pa);
     row.poisson_doubtful = row.poisson_ratio && poisson_ratio_doubtful(*row.poisson_ratio);
     row.strength_class = campaign::strength_class(row.material.Y_s0_Pa, row.material.G_s0_Pa);
-    row.success = run.state == db::RunState::finished && in_target_window(campaign, row.delta_v_m_s);
+    row.success = judgement.success();
+    row.verdict = to_string(judgement.verdict);
     row.run = std::move(run);
     rows.push_back(std::move(row));
   }

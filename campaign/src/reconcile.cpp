@@ -226,9 +226,21 @@ void CampaignRunner::ingest(const db::RunRecord& run, const nlohmann::json& resu
     } else {
       outcome.reason = "no history: " + (history_problem.empty() ? std::string("history.h5.csv is missing") : history_problem);
     }
+  }
+  const auto fit_of = [&](const char* quantity) -> std::optional<db::FitRecord> {
+    for (const auto& fit : outcome.fits)
+      if (fit.quantity == quantity) return fit;
+    return std::nullopt;
+  };
+  db::RunRecord judged = run;
+  judged.state = outcome.state;
+  const auto judgement = judge_run(campaign_, judged, metrics, fit_of("delta_v"), fit_of("beta"));
+  if (outcome.state == db::RunState::finished) {
     const auto dv_inf = metrics.delta_v_inf_m_s;
     text = "run " + std::to_string(run.id) + " finished: dV_inf = " + (dv_inf ? number_text(*dv_inf) : "?") + " m/s" +
-           (dv_inf && config_.in_window(*dv_inf) ? " (within the target window)" : "");
+           (judgement.verdict == Verdict::success     ? " (successful: within the target window)"
+            : judgement.verdict == Verdict::undecided ? " (undecided: the extrapolation is not trustworthy)"
+                                                      : "");
   }
   outcome.metrics = metrics;
   fault_point("ingest");
@@ -238,7 +250,8 @@ void CampaignRunner::ingest(const db::RunRecord& run, const nlohmann::json& resu
   if (first_pass_) ++summary_.reconciled_ingested;
   progress_->event(db::to_string(outcome.state),
                    {{"run", run.id}, {"attempt", run.attempt}, {"reason", outcome.reason},
-                    {"delta_v_inf_m_s", metrics.delta_v_inf_m_s ? nlohmann::json(*metrics.delta_v_inf_m_s) : nlohmann::json()}},
+                    {"delta_v_inf_m_s", metrics.delta_v_inf_m_s ? nlohmann::json(*metrics.delta_v_inf_m_s) : nlohmann::json()},
+                    {"verdict", to_string(judgement.verdict)}},
                    text);
 }
 

@@ -1,6 +1,8 @@
 // The report's data: one JSON document holding what each figure draws, gathered from the database
 // through the typed Store API (read-only) and with fit curves sampled by the extrapolation library.
 #include "deflect/campaign/report.hpp"
+
+#include "deflect/campaign/outcome.hpp"
 #include "deflect/extrapolate/history_fit.hpp"
 #include "deflect/version.hpp"
 
@@ -82,14 +84,6 @@ nlohmann::json fit_curve(const db::FitRecord& fit, const ReportOptions& options)
   return out;
 }
 
-// ΔV∞ where the fit gives it, else the last simulated ΔV: what the figures and the success test use.
-std::optional<double> best_delta_v(const std::optional<db::MetricsRecord>& m, const std::optional<db::FitRecord>& fit) {
-  if (m && m->delta_v_inf_m_s && std::isfinite(*m->delta_v_inf_m_s)) return m->delta_v_inf_m_s;
-  if (fit && fit->asymptote && std::isfinite(*fit->asymptote)) return fit->asymptote;
-  if (m && m->delta_v_m_s && std::isfinite(*m->delta_v_m_s)) return m->delta_v_m_s;
-  return std::nullopt;
-}
-
 }  // namespace
 
 nlohmann::json report_data(const db::Store& store, std::int64_t campaign_id, const ReportOptions& options) {
@@ -108,7 +102,6 @@ nlohmann::json report_data(const db::Store& store, std::int64_t campaign_id, con
   nlohmann::json scans = nlohmann::json::object();
   for (const auto& scan : store.scans(campaign_id)) scans[std::to_string(scan.id)] = {{"index", scan.index}, {"kind", scan.kind}};
 
-  const bool has_target = campaign.target_delta_v_m_s && campaign.target_tolerance_m_s;
   nlohmann::json runs = nlohmann::json::array();
   nlohmann::json counts = nlohmann::json::object();
   std::vector<double> axis_min(campaign.axis_names.size(), std::numeric_limits<double>::infinity());
@@ -154,14 +147,12 @@ nlohmann::json report_data(const db::Store& store, std::int64_t campaign_id, con
     r["history"] = {{"t", t}, {"delta_v", dv}, {"beta", beta}};
     r["fit"] = dv_fit ? fit_curve(*dv_fit, options) : nlohmann::json(nullptr);
 
-    const auto dv_best = best_delta_v(metrics, dv_fit);
-    r["delta_v_best_m_s"] = optional_number(dv_best);
-    r["delta_v_best_is_extrapolated"] = metrics && metrics->delta_v_inf_m_s ? true : static_cast<bool>(dv_fit && dv_fit->asymptote);
-    std::optional<double> beta_best;
-    if (metrics && metrics->beta_inf) beta_best = metrics->beta_inf;
-    else if (beta_fit && beta_fit->asymptote) beta_best = beta_fit->asymptote;
-    else if (metrics) beta_best = metrics->beta;
-    r["beta_best"] = optional_number(beta_best);
+    // The one success rule and best values (outcome.hpp), as query, status and the scan loop use them.
+    const auto judgement = judge_run(campaign, run, metrics, dv_fit, beta_fit);
+    r["delta_v_best_m_s"] = optional_number(judgement.delta_v.value);
+    r["delta_v_best_is_extrapolated"] = judgement.delta_v.basis == DeltaVBasis::extrapolated;
+    r["beta_best"] = optional_number(judgement.beta.value);
+    r["verdict"] = to_string(judgement.verdict);
     if (metrics) {
       r["delta_v_end_m_s"] = optional_number(metrics->delta_v_m_s);
       r["delta_v_inf_stderr_m_s"] = optional_number(metrics->delta_v_inf_stderr_m_s);
@@ -173,9 +164,7 @@ nlohmann::json report_data(const db::Store& store, std::int64_t campaign_id, con
       r["simulated_time_s"] = optional_number(metrics->simulated_time_s);
       r["damaged_mass_fraction"] = optional_number(metrics->damaged_mass_fraction);
     }
-    // Success, as `deflect query --successful`: a finished run whose ΔV∞ lies in target ± tolerance.
-    const bool success = has_target && run.state == db::RunState::finished && dv_best &&
-                         std::abs(*dv_best - *campaign.target_delta_v_m_s) <= *campaign.target_tolerance_m_s;
+    const bool success = judgement.success();
     r["successful"] = success;
     successful += success ? 1 : 0;
     runs.push_back(std::move(r));

@@ -29,11 +29,6 @@ std::optional<double> stderr_of(const QueryRow& row) {
   return row.metrics && row.delta_v_extrapolated ? row.metrics->delta_v_inf_stderr_m_s : std::nullopt;
 }
 
-bool in_window(const db::CampaignRecord& c, const std::optional<double>& dv) {
-  return dv && c.target_delta_v_m_s && c.target_tolerance_m_s &&
-         std::abs(*dv - *c.target_delta_v_m_s) <= *c.target_tolerance_m_s;
-}
-
 ordered_json pair_columns(const RerunPair& p, const std::vector<std::string>& axes) {
   ordered_json c;
   c["rerun_id"] = p.rerun.run.id;
@@ -87,10 +82,9 @@ RerunComparison compare_rerun(const db::Store& store, const std::string& campaig
     if (!row.rerun || row.phase != phase_name || !row.run.rerun_of) continue;
     RerunPair pair{by_id.at(*row.run.rerun_of), row};
     if (!ended(row.run.state)) ++out.pending;
-    if (in_window(out.campaign, pair.original.delta_v_m_s) && pair.original.run.state == db::RunState::finished)
-      ++out.originals_in_window;
-    if (in_window(out.campaign, pair.rerun.delta_v_m_s) && pair.rerun.run.state == db::RunState::finished)
-      ++out.reruns_in_window;
+    // The one success rule (outcome.hpp), as query and status apply it.
+    if (pair.original.success) ++out.originals_in_window;
+    if (pair.rerun.success) ++out.reruns_in_window;
     if (const auto shift = pair.shift_m_s()) {
       ++out.compared;
       sum += *shift;

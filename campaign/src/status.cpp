@@ -19,6 +19,7 @@ void StateCounts::add(const QueryRow& row) {
     case db::RunState::failed: ++failed; break;
   }
   if (row.success) ++successes;
+  if (row.verdict == "undecided") ++undecided;
 }
 
 namespace {
@@ -98,7 +99,7 @@ void write_status(std::ostream& out, const CampaignStatus& status, OutputFormat 
     return nlohmann::ordered_json{{"planned", c.planned},       {"submitted", c.submitted},
                                   {"running", c.running},       {"finished", c.finished},
                                   {"stopped_early", c.stopped_early}, {"failed", c.failed},
-                                  {"successes", c.successes}};
+                                  {"successes", c.successes},   {"undecided", c.undecided}};
   };
   const auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); };
   if (format == OutputFormat::json) {
@@ -129,11 +130,11 @@ void write_status(std::ostream& out, const CampaignStatus& status, OutputFormat 
     return;
   }
   if (format == OutputFormat::csv) {
-    out << "scan,phase,kind,planned,submitted,running,finished,stopped_early,failed,successes,eta_s\n";
+    out << "scan,phase,kind,planned,submitted,running,finished,stopped_early,failed,successes,undecided,eta_s\n";
     for (const auto& s : status.scans) {
       const auto& c = s.counts;
       out << s.index + 1 << "," << s.phase << "," << s.kind << "," << c.planned << "," << c.submitted << "," << c.running
-          << "," << c.finished << "," << c.stopped_early << "," << c.failed << "," << c.successes << ","
+          << "," << c.finished << "," << c.stopped_early << "," << c.failed << "," << c.successes << "," << c.undecided << ","
           << (s.eta_s ? nlohmann::json(*s.eta_s).dump() : "") << "\n";
     }
     return;
@@ -154,12 +155,12 @@ void write_status(std::ostream& out, const CampaignStatus& status, OutputFormat 
   }
   char line[256];
   out << "scan  phase                      kind         planned  submitted  running  finished  stopped  failed  "
-         "successes  ETA\n";
+         "successes  undecided  ETA\n";
   const auto row = [&](const std::string& scan, const std::string& phase, const std::string& kind, const StateCounts& c,
                        std::optional<double> eta) {
-    std::snprintf(line, sizeof line, "%-5s %-26.26s %-12.12s %7d  %9d  %7d  %8d  %7d  %6d  %9d  %s\n", scan.c_str(),
+    std::snprintf(line, sizeof line, "%-5s %-26.26s %-12.12s %7d  %9d  %7d  %8d  %7d  %6d  %9d  %9d  %s\n", scan.c_str(),
                   phase.c_str(), kind.c_str(), c.planned, c.submitted, c.running, c.finished, c.stopped_early,
-                  c.failed, c.successes, duration_text(eta).c_str());
+                  c.failed, c.successes, c.undecided, duration_text(eta).c_str());
     out << line;
   };
   for (const auto& s : status.scans) row(std::to_string(s.index + 1), s.phase, s.kind, s.counts, s.eta_s);

@@ -6,6 +6,9 @@
 
 #include "deflect/campaign/campaign.hpp"
 #include "deflect/campaign/config.hpp"
+#include "deflect/campaign/query.hpp"
+#include "deflect/campaign/report.hpp"
+#include "deflect/campaign/status.hpp"
 #include "deflect/db/store.hpp"
 
 #include <catch2/catch.hpp>
@@ -64,6 +67,21 @@ TEST_CASE("an in-process campaign finds runs in the target window and stops hope
   const auto config = load_campaign_config((dir / "campaign.json").string());
   auto store = deflect::db::Store::open(db.string(), {.read_only = true});
   const auto campaign = store.only_campaign();
+
+  // One success rule (outcome.hpp): the scan loop's summary and events, query, status and report agree.
+  std::size_t success_events = 0;
+  for (std::size_t at = 0; (at = log.str().find("\"verdict\":\"success\"", at)) != std::string::npos; ++at) ++success_events;
+  QueryOptions successful;
+  successful.successful_only = true;
+  const auto queried = run_query(store, successful).rows.size();
+  const auto status = campaign_status(store);
+  const auto report = report_data(store, campaign.id);
+  std::cout << "successes: summary " << summary.successes << ", events " << success_events << ", query " << queried
+            << ", status " << status.totals.successes << ", report " << report.at("successful_count") << "\n";
+  CHECK(success_events == static_cast<std::size_t>(summary.successes));
+  CHECK(queried == static_cast<std::size_t>(summary.successes));
+  CHECK(status.totals.successes == summary.successes);
+  CHECK(report.at("successful_count") == summary.successes);
   std::map<std::int64_t, int> scan_of;
   for (const auto& scan : store.scans(campaign.id)) scan_of[scan.id] = scan.index;
   std::map<int, std::pair<int, int>> hits_per_scan;  // scan → (runs whose true ΔV∞ is in the window, runs)

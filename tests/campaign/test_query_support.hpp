@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <optional>
 #include <string>
 
 namespace deflect::campaign::test {
@@ -41,6 +42,8 @@ struct RunOutputs {
   double crater_width_m;
   double damaged_fraction;
   double wall_s;
+  bool fits_trustworthy = true;  // the stored delta_v and beta fits (outcome.hpp's rule reads them)
+  std::optional<double> delta_v_end_m_s = std::nullopt;  // default 0.9 ΔV∞
 };
 
 /// Adds one scan with the given runs (each ended, or left in the given open state).
@@ -80,7 +83,7 @@ inline std::int64_t add_query_runs(db::Store& store, std::int64_t campaign_id, i
     outcome.wall_time_s = r.wall_s;
     db::MetricsRecord m;
     m.status = "finished";
-    m.delta_v_m_s = 0.9 * r.delta_v_inf_m_s;
+    m.delta_v_m_s = r.delta_v_end_m_s.value_or(0.9 * r.delta_v_inf_m_s);
     m.delta_v_inf_m_s = r.delta_v_inf_m_s;
     m.delta_v_inf_stderr_m_s = 1e-5;
     m.beta = 2.0;
@@ -90,6 +93,19 @@ inline std::int64_t add_query_runs(db::Store& store, std::int64_t campaign_id, i
     m.crater_width_y_m = r.crater_width_m + 1.0;
     m.crater_depth_m = 0.2 * r.crater_width_m;
     m.damaged_mass_fraction = r.damaged_fraction;
+    for (const char* quantity : {"delta_v", "beta"}) {
+      db::FitRecord fit;
+      fit.quantity = quantity;
+      fit.model = "exponential";
+      fit.coefficients = {quantity == std::string("beta") ? *m.beta_inf : r.delta_v_inf_m_s, 10.0, 0.0};
+      fit.asymptote = fit.coefficients[0];
+      fit.asymptote_stderr = 1e-5;
+      fit.trustworthy = r.fits_trustworthy;
+      if (!r.fits_trustworthy) fit.problems = {"test: not trustworthy"};
+      fit.point_count = 20;
+      fit.t_max_s = 0.1;
+      outcome.fits.push_back(fit);
+    }
     outcome.metrics = m;
     store.finish_run(id, outcome);
   }

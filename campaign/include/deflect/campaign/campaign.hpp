@@ -48,7 +48,8 @@ struct CampaignSummary {
   int failed = 0;
   int active = 0;               // still submitted or running when the loop ended
   int reruns = 0;               // runs of re-run phases (counted in runs and the states too)
-  int successes = 0;            // finished search runs whose ΔV∞ lies in the target window
+  int successes = 0;            // search runs successful by the one rule (outcome.hpp)
+  int undecided = 0;            // finished search runs whose ΔV∞ is not trustworthy
   double simulated_time_saved_s = 0.0;  // Σ (t_end − t_stopped) over runs stopped early
   double wall_time_s = 0.0;
   // What the first reconciliation did (resume).

@@ -17,7 +17,8 @@ struct ProgressCounts {
   int scans_total = 0;
   std::string phase;
   int planned = 0, submitted = 0, running = 0, finished = 0, stopped_early = 0, failed = 0;
-  int successes = 0;
+  int successes = 0;      // the one success rule (outcome.hpp)
+  int undecided = 0;      // finished, ΔV∞ not trustworthy
   double eta_s = -1.0;    // < 0: unknown
 };
 

@@ -6,6 +6,7 @@
 #include "deflect/campaign/campaign.hpp"
 #include "deflect/campaign/campaign_progress.hpp"
 #include "deflect/campaign/monitor.hpp"
+#include "deflect/campaign/outcome.hpp"
 #include "deflect/db/store.hpp"
 
 #include <chrono>
@@ -42,7 +43,10 @@ class CampaignRunner {
   [[nodiscard]] bool retryable(const db::RunRecord& run) const;
   void report_progress();
   [[nodiscard]] std::filesystem::path run_dir_of(std::int64_t run_id) const;
-  [[nodiscard]] std::optional<double> outcome_of(const db::RunRecord& run);
+  /// The run's judgement by the one success rule (outcome.hpp), cached until the run is ingested.
+  [[nodiscard]] const RunJudgement& judgement_of(const db::RunRecord& run);
+  /// Its best ΔV: what the surrogate learns from.
+  [[nodiscard]] std::optional<double> outcome_of(const db::RunRecord& run) { return judgement_of(run).delta_v.value; }
   /// The scans the search planned (re-run scans, kind "rerun", left out).
   [[nodiscard]] std::vector<db::ScanRecord> search_scans() const;
   /// The config a run's spec is made from: the campaign's, or its re-run phase's (overrides applied).
@@ -70,7 +74,7 @@ class CampaignRunner {
   std::map<std::int64_t, std::int64_t> phase_ids_;  // phase index → phase id
   std::map<std::int64_t, CampaignConfig> rerun_configs_;  // re-run scan id → its phase's config
   // ΔV∞ the surrogate learns from each settled run (final rows are immutable, so this never goes stale).
-  std::map<std::int64_t, std::optional<double>> outcomes_;
+  std::map<std::int64_t, RunJudgement> outcomes_;
   std::set<std::int64_t> lost_waiting_;              // lost runs waiting for a free launcher slot
   std::unique_ptr<ProgressReporter> progress_;
   CampaignSummary summary_;

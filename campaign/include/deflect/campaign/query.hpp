@@ -75,9 +75,10 @@ struct QueryRow {
   bool rerun = false;                 ///< a run of a re-run phase (run.rerun_of names its original)
   std::optional<db::MetricsRecord> metrics;
   MaterialValues material;
-  std::optional<double> delta_v_m_s;  ///< ΔV∞ when extrapolated, else ΔV at the end of the run
-  bool delta_v_extrapolated = false;
-  std::optional<double> beta;         ///< β∞ when extrapolated, else β at the end
+  std::optional<double> delta_v_m_s;  ///< the best ΔV (outcome.hpp): trustworthy ΔV∞, else ΔV at the end
+  bool delta_v_extrapolated = false;  ///< delta_v_m_s is a trustworthy ΔV∞
+  std::optional<double> beta;         ///< trustworthy β∞, else β at the end
+  bool beta_extrapolated = false;
   std::optional<double> initial_mass_kg;
   std::optional<double> bulk_density_kg_m3;  ///< ρ0 (1 − porosity)
   std::optional<double> poisson_ratio;
@@ -85,7 +86,8 @@ struct QueryRow {
   std::string strength_class = "unknown";
   std::optional<double> crater_width_m;      ///< mean of the x and y widths
   std::optional<bool> disruption_risk;       ///< damaged mass fraction > 25 %
-  bool success = false;                      ///< finished and ΔV inside the target window
+  bool success = false;                      ///< the one success rule (outcome.hpp)
+  std::string verdict = "not_judged";        ///< success, undecided, miss or not_judged (outcome.hpp)
   /// Flat columns in display order: run_id, scan, state, attempt, the axes, outputs, derived.
   [[nodiscard]] nlohmann::ordered_json columns(const std::vector<std::string>& axis_names) const;
 };

@@ -22,7 +22,8 @@ struct StateCounts {
   int finished = 0;
   int stopped_early = 0;
   int failed = 0;
-  int successes = 0;  ///< finished runs with ΔV inside the target window
+  int successes = 0;  ///< the one success rule (outcome.hpp): finished, trustworthy ΔV∞ in the window
+  int undecided = 0;  ///< finished runs whose ΔV∞ is not trustworthy
   [[nodiscard]] int total() const { return planned + submitted + running + finished + stopped_early + failed; }
   [[nodiscard]] int open() const { return planned + submitted + running; }
   void add(const QueryRow& row);
