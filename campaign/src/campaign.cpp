@@ -126,6 +126,11 @@ CampaignRunner::CampaignRunner(const RunOptions& options)
   store_.acquire_writer_lock();
   campaign_ = store_.only_campaign();
   config_ = campaign_config_from_json(campaign_.config, campaign_.config_path);
+  // From the stored config, before --cores: a resume on other cores plans the same scans.
+  if (config_.overlap_scans) {
+    const int per_run = std::max(1, config_.launcher.ranks_per_run * config_.launcher.threads_per_rank);
+    overlap_runs_ = std::max(1, config_.launcher.cores / per_run);
+  }
   if (options_.launcher_kind) config_.launcher.kind = *options_.launcher_kind;
   if (options_.cores) config_.launcher.cores = *options_.cores;
   if (options_.poll_interval_s) config_.poll_interval_s = *options_.poll_interval_s;
@@ -181,29 +186,46 @@ const CampaignConfig& CampaignRunner::config_for(const db::RunRecord& run) {
                            std::to_string(run.scan_id) + " belongs to no re-run phase");
 }
 
-bool CampaignRunner::plan_next_scan() {
+CampaignRunner::Planning CampaignRunner::plan_next_scan() {
   // Re-runs repeat search runs under other overrides: the search neither learns from them nor
   // counts them against its budget, so it plans the same scans with or without them.
   const auto scans = search_scans();
   const auto sequence = scan_sequence(config_);
-  if (scans.size() >= sequence.size()) return false;
+  if (scans.size() >= sequence.size()) return Planning::exhausted;
   const ScanPosition position = sequence[scans.size()];
   auto runs = store_.runs(campaign_.id);  // ordered by id: the planning input is deterministic
   std::erase_if(runs, [](const db::RunRecord& r) { return r.rerun_of.has_value(); });
+  // What a scan learns from is fixed in advance, never "whatever has finished by now", so a resumed
+  // campaign plans what an uninterrupted one planned: every run of the earlier scans, except (with
+  // overlap) the last `overlap_runs_` runs of the previous scan. Those are the ones still going when
+  // the rest have settled; they are kept away from (best-candidate) but not learned from, and the
+  // next scan is planned without waiting for them, so the cores they free find work queued.
+  std::set<std::int64_t> previous_scan_runs;
+  if (!scans.empty()) {
+    for (const auto& run : runs)
+      if (run.scan_id == scans.back().id) previous_scan_runs.insert(run.id);  // ascending ids: submission order
+  }
+  std::set<std::int64_t> not_learned;
+  for (auto it = previous_scan_runs.rbegin(); it != previous_scan_runs.rend() && static_cast<int>(not_learned.size()) < overlap_runs_; ++it)
+    not_learned.insert(*it);
+  for (const auto& run : runs)
+    if (!not_learned.count(run.id) && !is_settled(run)) return Planning::waiting;
   int max_new = -1;
   if (config_.max_runs > 0) {
     max_new = config_.max_runs - static_cast<int>(runs.size());
-    if (max_new <= 0) return false;
+    if (max_new <= 0) return Planning::exhausted;
   }
   std::vector<KnownRun> known;
   for (const auto& run : runs) {
     KnownRun k;
     for (const auto& axis : config_.axis_names) k.parameters.push_back(run.parameters.at(axis));
-    if (run.state == db::RunState::finished || run.state == db::RunState::stopped_early) k.delta_v_inf_m_s = outcome_of(run);
+    const bool learned = !not_learned.count(run.id);
+    if (learned && (run.state == db::RunState::finished || run.state == db::RunState::stopped_early))
+      k.delta_v_inf_m_s = outcome_of(run);
     known.push_back(std::move(k));
   }
   const ScanPlan plan = plan_scan(config_, position, known, max_new);
-  if (plan.points.empty()) return false;
+  if (plan.points.empty()) return Planning::exhausted;
   fault_point("plan");
   int added = 0;
   store_.in_transaction([&] {
@@ -238,7 +260,7 @@ bool CampaignRunner::plan_next_scan() {
                    "scan " + std::to_string(position.scan_index + 1) + " (" + phase.name + ", " + plan.kind + "): " +
                        std::to_string(added) + " runs" +
                        (plan.kind == "surrogate" ? ", " + std::to_string(plan.candidate_count) + " candidates" : ""));
-  return true;
+  return Planning::planned;
 }
 
 bool CampaignRunner::submit(const db::RunRecord& run, bool count_as_retry) {
@@ -370,28 +392,23 @@ CampaignSummary CampaignRunner::run() {
     }
     if (passes > 0) poll_active();
     submit_pending();
-    const auto runs = store_.runs(campaign_.id);
-    // The next scan waits for the search's runs only; re-runs (planned by `campaign rerun`) run
-    // beside the search, and the campaign is complete when they have settled too.
-    const bool search_settled = std::all_of(runs.begin(), runs.end(), [&](const db::RunRecord& r) {
-      return r.rerun_of.has_value() || is_settled(r);
-    });
-    if (search_settled) {
-      if (!plan_next_scan()) {
-        const bool all_settled =
-            std::all_of(runs.begin(), runs.end(), [&](const db::RunRecord& r) { return is_settled(r); });
-        if (all_settled) {
-          summary_.complete = true;
-          break;
-        }
-      } else {
-        submit_pending();
+    // The next scan waits for the search runs it learns from only; re-runs (planned by `campaign
+    // rerun`) run beside the search, and the campaign is complete when they have settled too.
+    const Planning planning = plan_next_scan();
+    if (planning == Planning::planned) {
+      submit_pending();
+    } else if (planning == Planning::exhausted) {
+      const auto runs = store_.runs(campaign_.id);
+      if (std::all_of(runs.begin(), runs.end(), [&](const db::RunRecord& r) { return is_settled(r); })) {
+        summary_.complete = true;
+        break;
       }
     }
     report_progress();
     ++passes;
     if (options_.max_passes > 0 && passes >= options_.max_passes) break;
-    std::this_thread::sleep_for(poll);
+    // A planned scan may be followed by the next one at once (overlap); otherwise wait for news.
+    if (planning != Planning::planned) launcher_->wait_for_change(poll);
   }
   report_progress();
 

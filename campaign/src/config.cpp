@@ -274,6 +274,7 @@ CampaignConfig campaign_config_from_json(const nlohmann::json& document, const s
   config.max_attempts = static_cast<int>(campaign.integer("max_attempts", 3, 1, 100));
   config.max_runs = static_cast<int>(campaign.integer("max_runs", 0, 0, 10'000'000));
   config.poll_interval_s = campaign.number("poll_interval_s", 1.0, 0.001, 3600.0);
+  config.overlap_scans = campaign.boolean("overlap_scans", true);
   config.runs_dir = campaign.text("runs_dir", "");
   config.t_end_pointer = campaign.text("t_end_pointer", "/controls/t_end_s");
   try {

@@ -11,18 +11,23 @@
 #include "deflect/campaign/launch_slurm.hpp"
 
 #include <fcntl.h>
+#include <poll.h>
 #include <signal.h>
 #include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <stdexcept>
+#include <thread>
+#include <vector>
 
 namespace deflect::campaign {
 
@@ -110,6 +115,17 @@ class LocalLauncher final : public Launcher {
     // The job's threads per rank: its own setting, not whatever the campaign process inherited.
     std::erase_if(environment, [](const std::string& entry) { return entry.rfind("OMP_NUM_THREADS=", 0) == 0; });
     environment.push_back("OMP_NUM_THREADS=" + std::to_string(config_.threads_per_rank));
+    // A one-rank job is an MPI singleton. Open MPI starts an orted daemon for every singleton and
+    // probes its network transports: 0.5 s of an idle core per run, 15 % of a demo run (measured:
+    // MPI_Init + MPI_Finalize 0.55 s → 0.13 s). Isolated, shared-memory-free and self-only, it needs
+    // none of that; a user's own setting of these variables wins.
+    if (request.ranks <= 1) {
+      for (const char* setting : {"OMPI_MCA_ess_singleton_isolated=1", "OMPI_MCA_pml=ob1", "OMPI_MCA_btl=self"}) {
+        const std::string name = std::string(setting).substr(0, std::string(setting).find('=') + 1);
+        if (std::none_of(environment.begin(), environment.end(), [&](const std::string& e) { return e.rfind(name, 0) == 0; }))
+          environment.emplace_back(setting);
+      }
+    }
     std::vector<char*> c_envp;
     for (auto& entry : environment) c_envp.push_back(entry.data());
     c_envp.push_back(nullptr);
@@ -155,6 +171,8 @@ class LocalLauncher final : public Launcher {
     record.run_dir = request.run_dir;
     record.log_path = log_path;
     children_[pid] = std::nullopt;
+    // Readable once the child exits, so wait_for_change wakes at once (Linux ≥ 5.3; else it sleeps).
+    if (const long fd = ::syscall(SYS_pidfd_open, pid, 0); fd >= 0) exit_watch_[pid] = static_cast<int>(fd);
     tracked_[record.job_id] = request.ranks * config_.threads_per_rank;
     return record;
   }
@@ -273,7 +291,35 @@ class LocalLauncher final : public Launcher {
     if (::kill(-static_cast<pid_t>(record.pid), sig) != 0) ::kill(static_cast<pid_t>(record.pid), sig);
   }
 
+ public:
+  void wait_for_change(std::chrono::duration<double> timeout) override {
+    std::vector<pollfd> fds;
+    for (const auto& [pid, fd] : exit_watch_) fds.push_back({fd, POLLIN, 0});
+    if (fds.empty()) {
+      std::this_thread::sleep_for(timeout);
+      return;
+    }
+    const int ms = static_cast<int>(std::ceil(std::chrono::duration<double, std::milli>(timeout).count()));
+    ::poll(fds.data(), fds.size(), ms);
+    // An exited child stays readable until it is reaped (check); forget it so the next wait waits.
+    for (auto it = exit_watch_.begin(); it != exit_watch_.end();) {
+      pollfd one{it->second, POLLIN, 0};
+      if (::poll(&one, 1, 0) > 0) {
+        ::close(it->second);
+        it = exit_watch_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+
+  ~LocalLauncher() override {
+    for (const auto& [pid, fd] : exit_watch_) ::close(fd);
+  }
+
+ private:
   LauncherConfig config_;
+  std::map<pid_t, int> exit_watch_;  // pidfds of running children
   std::string host_;
   std::string boot_id_;
   std::map<pid_t, std::optional<int>> children_;  // started here: pid → wait status once reaped (-1: lost)

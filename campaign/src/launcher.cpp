@@ -3,6 +3,8 @@
 
 #include <unistd.h>
 
+#include <thread>
+
 #include <stdexcept>
 
 namespace deflect::campaign {
@@ -69,6 +71,8 @@ std::vector<std::string> SolverCommand::argv_for(const JobRequest& request) cons
   for (auto& word : solver_argv(request)) argv.push_back(std::move(word));
   return argv;
 }
+
+void Launcher::wait_for_change(std::chrono::duration<double> timeout) { std::this_thread::sleep_for(timeout); }
 
 std::vector<JobStatus> Launcher::poll_all(const std::vector<JobRecord>& records) {
   std::vector<JobStatus> out;

@@ -36,7 +36,10 @@ class CampaignRunner {
   };
 
   // campaign.cpp
-  bool plan_next_scan();               // false: no scan left (or the budget is spent)
+  enum class Planning { planned, waiting, exhausted };
+  /// Plans the next search scan when the runs it learns from have settled (docs/campaign.md
+  /// "Planning"): waiting when they have not, exhausted when no scan is left or the budget is spent.
+  Planning plan_next_scan();
   void submit_pending();
   bool submit(const db::RunRecord& run, bool count_as_retry);  // false: the launcher is full
   [[nodiscard]] bool is_settled(const db::RunRecord& run) const;
@@ -75,6 +78,7 @@ class CampaignRunner {
   std::map<std::int64_t, CampaignConfig> rerun_configs_;  // re-run scan id → its phase's config
   // ΔV∞ the surrogate learns from each settled run (final rows are immutable, so this never goes stale).
   std::map<std::int64_t, RunJudgement> outcomes_;
+  int overlap_runs_ = 0;  // runs of the previous scan a scan does not wait for (docs/campaign.md "Planning")
   std::set<std::int64_t> lost_waiting_;              // lost runs waiting for a free launcher slot
   std::unique_ptr<ProgressReporter> progress_;
   CampaignSummary summary_;

@@ -65,7 +65,8 @@ struct CampaignConfig {
   EarlyStopConfig early_stop;
   int max_attempts = 3;             // submissions of one run before it stays failed
   int max_runs = 0;                 // campaign budget (0: none besides the phases' scans)
-  double poll_interval_s = 1.0;     // [s] wall-clock between monitor passes
+  double poll_interval_s = 1.0;     // [s] wall-clock between monitor passes (a local job's exit wakes it early)
+  bool overlap_scans = true;        // plan a surrogate scan while the previous one runs (docs/campaign.md "Planning")
   std::string runs_dir;             // run folders; relative to the DB's folder; default "<db stem>-runs"
   std::string t_end_pointer = "/controls/t_end_s";  // where the template holds the simulated end time
   LauncherConfig launcher;

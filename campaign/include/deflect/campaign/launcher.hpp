@@ -28,6 +28,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -107,6 +108,9 @@ class Launcher {
   /// Asks the job to stop gracefully (SIGTERM to the solver / scancel). Returns at once; the job
   /// is seen as `ended` by a later poll. Stopping an ended job is not an error.
   virtual void stop(const JobRecord& record) = 0;
+  /// Returns after `timeout`, or earlier when a job this launcher started may have ended (the local
+  /// launcher watches its children's pidfds), so a free core is refilled without waiting a poll.
+  virtual void wait_for_change(std::chrono::duration<double> timeout);
   /// Kills what is left (SIGKILL), used on campaign shutdown by tests only.
   virtual void kill(const JobRecord& record) { stop(record); }
   /// A job this launcher started for `request` (same run_dir and attempt) whose record may never
