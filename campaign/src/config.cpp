@@ -144,6 +144,7 @@ LauncherConfig read_launcher(ConfigSection section) {
   l.cores = static_cast<int>(section.integer("cores", 1, 1, 1'000'000));
   l.ranks_per_run = static_cast<int>(section.integer("ranks_per_run", 1, 1, 1'000'000));
   l.threads_per_rank = static_cast<int>(section.integer("threads_per_rank", 1, 1, 4096));
+  l.isolated_singletons = section.boolean("isolated_singletons", true);
   l.solver.command = read_string_array(section, "command", {});
   l.solver.mpi_prefix = read_string_array(section, "mpirun", l.solver.mpi_prefix);
   const auto& slurm = section.raw("slurm");

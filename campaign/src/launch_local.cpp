@@ -119,7 +119,7 @@ class LocalLauncher final : public Launcher {
     // probes its network transports: 0.5 s of an idle core per run, 15 % of a demo run (measured:
     // MPI_Init + MPI_Finalize 0.55 s → 0.13 s). Isolated, shared-memory-free and self-only, it needs
     // none of that; a user's own setting of these variables wins.
-    if (request.ranks <= 1) {
+    if (request.ranks <= 1 && config_.isolated_singletons) {
       for (const char* setting : {"OMPI_MCA_ess_singleton_isolated=1", "OMPI_MCA_pml=ob1", "OMPI_MCA_btl=self"}) {
         const std::string name = std::string(setting).substr(0, std::string(setting).find('=') + 1);
         if (std::none_of(environment.begin(), environment.end(), [&](const std::string& e) { return e.rfind(name, 0) == 0; }))

@@ -130,6 +130,7 @@ struct LauncherConfig {
   int ranks_per_run = 1;            // MPI ranks per run (local and slurm)
   int threads_per_rank = 1;         // OpenMP threads per rank (local: counted in the core budget,
                                     // OMP_NUM_THREADS of the job; slurm: the default cpus_per_task)
+  bool isolated_singletons = true;  // local: start one-rank jobs without Open MPI's orted (docs/campaign.md)
   SolverCommand solver;             // what a job runs
   nlohmann::json slurm = nlohmann::json::object();  // the "slurm" object, read by the Slurm launcher
 };
