@@ -164,6 +164,59 @@ const RunJudgement& CampaignRunner::judgement_of(const db::RunRecord& run) {
              judge_run(campaign_, run, store_.metrics(run.id), store_.fit(run.id, "delta_v"), store_.fit(run.id, "beta"));
 }
 
+std::set<std::int64_t> CampaignRunner::runs_learned_by(std::size_t scan_order, const std::vector<db::ScanRecord>& scans,
+                                                       const std::vector<db::RunRecord>& runs) const {
+  std::map<std::int64_t, std::size_t> order_of_scan;
+  for (std::size_t s = 0; s < scans.size(); ++s) order_of_scan[scans[s].id] = s;
+  std::set<std::int64_t> learned, previous;
+  for (const auto& run : runs) {
+    if (run.rerun_of) continue;
+    const auto it = order_of_scan.find(run.scan_id);
+    if (it == order_of_scan.end() || it->second >= scan_order) continue;
+    learned.insert(run.id);
+    if (it->second + 1 == scan_order) previous.insert(run.id);
+  }
+  int left_out = 0;  // the previous scan's last runs by id (submission order)
+  for (auto it = previous.rbegin(); it != previous.rend() && left_out < overlap_runs_; ++it, ++left_out) learned.erase(*it);
+  return learned;
+}
+
+const PrefixCalibration* CampaignRunner::calibration_for(const db::RunRecord& run) {
+  if (run.rerun_of || !config_.early_stop.enabled || !config_.early_stop.calibrated) return nullptr;
+  if (const auto it = calibrations_.find(run.scan_id); it != calibrations_.end()) return &it->second;
+  const auto scans = search_scans();
+  std::size_t order = scans.size();
+  for (std::size_t s = 0; s < scans.size(); ++s)
+    if (scans[s].id == run.scan_id) order = s;
+  if (order == scans.size()) return nullptr;
+  const auto runs = store_.runs(campaign_.id);
+  const auto learned = runs_learned_by(order, scans, runs);
+  std::vector<std::vector<PrefixRatio>> ratios;
+  for (const auto& other : runs) {
+    // Only runs that went to t_end teach what a prefix misses; their ΔV∞ must be trustworthy.
+    if (!learned.count(other.id) || other.state != db::RunState::finished) continue;
+    auto cached = prefix_ratios_.find(other.id);
+    if (cached == prefix_ratios_.end()) {
+      const auto& judgement = judgement_of(other);
+      RunHistory history;
+      for (const auto& sample : store_.history(other.id)) {
+        history.time_s.push_back(sample.time_s);
+        history.delta_v_m_s.push_back(sample.delta_v_m_s);
+      }
+      const auto final_value = judgement.delta_v.basis == DeltaVBasis::extrapolated ? judgement.delta_v.value : std::nullopt;
+      std::vector<PrefixRatio> values;
+      try {
+        values = prefix_ratios(history, final_value, config_.early_stop);
+      } catch (const std::invalid_argument&) {
+        // a stored history the fit refuses (non-increasing times): it teaches nothing
+      }
+      cached = prefix_ratios_.emplace(other.id, std::move(values)).first;
+    }
+    ratios.push_back(cached->second);
+  }
+  return &(calibrations_[run.scan_id] = calibrate_prefixes(ratios, config_.early_stop));
+}
+
 std::vector<db::ScanRecord> CampaignRunner::search_scans() const {
   auto scans = store_.scans(campaign_.id);
   std::erase_if(scans, [](const db::ScanRecord& s) { return s.kind == "rerun"; });
@@ -200,16 +253,9 @@ CampaignRunner::Planning CampaignRunner::plan_next_scan() {
   // overlap) the last `overlap_runs_` runs of the previous scan. Those are the ones still going when
   // the rest have settled; they are kept away from (best-candidate) but not learned from, and the
   // next scan is planned without waiting for them, so the cores they free find work queued.
-  std::set<std::int64_t> previous_scan_runs;
-  if (!scans.empty()) {
-    for (const auto& run : runs)
-      if (run.scan_id == scans.back().id) previous_scan_runs.insert(run.id);  // ascending ids: submission order
-  }
-  std::set<std::int64_t> not_learned;
-  for (auto it = previous_scan_runs.rbegin(); it != previous_scan_runs.rend() && static_cast<int>(not_learned.size()) < overlap_runs_; ++it)
-    not_learned.insert(*it);
+  const auto learned = runs_learned_by(scans.size(), scans, runs);
   for (const auto& run : runs)
-    if (!not_learned.count(run.id) && !is_settled(run)) return Planning::waiting;
+    if (learned.count(run.id) && !is_settled(run)) return Planning::waiting;
   int max_new = -1;
   if (config_.max_runs > 0) {
     max_new = config_.max_runs - static_cast<int>(runs.size());
@@ -219,8 +265,7 @@ CampaignRunner::Planning CampaignRunner::plan_next_scan() {
   for (const auto& run : runs) {
     KnownRun k;
     for (const auto& axis : config_.axis_names) k.parameters.push_back(run.parameters.at(axis));
-    const bool learned = !not_learned.count(run.id);
-    if (learned && (run.state == db::RunState::finished || run.state == db::RunState::stopped_early))
+    if (learned.count(run.id) && (run.state == db::RunState::finished || run.state == db::RunState::stopped_early))
       k.delta_v_inf_m_s = outcome_of(run);
     known.push_back(std::move(k));
   }

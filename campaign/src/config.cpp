@@ -121,6 +121,9 @@ EarlyStopConfig read_early_stop(ConfigSection section) {
   e.min_simulated_time_s = section.number("min_simulated_time_s", 0.0, 0.0, 1e12);
   e.check_every_rows = static_cast<int>(section.integer("check_every_rows", 4, 1, 1'000'000));
   e.min_rows = static_cast<int>(section.integer("min_rows", 8, 4, 1'000'000));
+  e.calibrated = section.boolean("calibrated", true);
+  e.calibration_min_runs = static_cast<int>(section.integer("calibration_min_runs", 8, 2, 1'000'000));
+  e.calibration_widening = section.number("calibration_widening", 0.5, 0.0, 100.0);
   section.finish();
   return e;
 }

@@ -171,7 +171,7 @@ void CampaignRunner::ingest(const db::RunRecord& run, const nlohmann::json& resu
   }
   std::optional<EarlyStopVerdict> verdict;
   // Re-runs are a comparison: they need their full ΔV∞ wherever it lies, so no early stop.
-  if (history && status != "failed" && !run.rerun_of) verdict = early_stop_verdict(*history, config_);
+  if (history && status != "failed" && !run.rerun_of) verdict = early_stop_verdict(*history, config_, calibration_for(run));
   if (status == "stopped" && !verdict) {
     handle_lost(run, "it was stopped from outside the campaign; continuing from its checkpoint", true);
     return;
@@ -272,7 +272,7 @@ void CampaignRunner::monitor(const db::RunRecord& run, const JobRecord& job) {
     watch.last_history_write = now;
   }
   if (run.rerun_of) return;  // re-runs are never stopped early (see ingest)
-  if (!watch.verdict) watch.verdict = evaluate_early_stop(*history, config_, watch.evaluated_rows);
+  if (!watch.verdict) watch.verdict = evaluate_early_stop(*history, config_, watch.evaluated_rows, calibration_for(run));
   if (!watch.verdict) return;
   if (!watch.stop_requested || now - watch.stop_sent > std::chrono::seconds(120)) {
     launcher_for(job.launcher).stop(job);

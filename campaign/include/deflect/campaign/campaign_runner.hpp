@@ -50,6 +50,13 @@ class CampaignRunner {
   [[nodiscard]] const RunJudgement& judgement_of(const db::RunRecord& run);
   /// Its best ΔV: what the surrogate learns from.
   [[nodiscard]] std::optional<double> outcome_of(const db::RunRecord& run) { return judgement_of(run).delta_v.value; }
+  /// Ids of the search runs scan number `scan_order` (0-based among search_scans()) learns from:
+  /// every run of the earlier scans but the previous scan's last overlap_runs_ (docs/campaign.md).
+  [[nodiscard]] std::set<std::int64_t> runs_learned_by(std::size_t scan_order, const std::vector<db::ScanRecord>& scans,
+                                                       const std::vector<db::RunRecord>& runs) const;
+  /// The early-stop calibration of a search run: from the finished runs its scan learned from
+  /// (nullptr for re-runs or when calibration is off).
+  [[nodiscard]] const PrefixCalibration* calibration_for(const db::RunRecord& run);
   /// The scans the search planned (re-run scans, kind "rerun", left out).
   [[nodiscard]] std::vector<db::ScanRecord> search_scans() const;
   /// The config a run's spec is made from: the campaign's, or its re-run phase's (overrides applied).
@@ -78,6 +85,8 @@ class CampaignRunner {
   std::map<std::int64_t, CampaignConfig> rerun_configs_;  // re-run scan id → its phase's config
   // ΔV∞ the surrogate learns from each settled run (final rows are immutable, so this never goes stale).
   std::map<std::int64_t, RunJudgement> outcomes_;
+  std::map<std::int64_t, PrefixCalibration> calibrations_;           // by scan id
+  std::map<std::int64_t, std::vector<PrefixRatio>> prefix_ratios_;  // by finished run id
   int overlap_runs_ = 0;  // runs of the previous scan a scan does not wait for (docs/campaign.md "Planning")
   std::set<std::int64_t> lost_waiting_;              // lost runs waiting for a free launcher slot
   std::unique_ptr<ProgressReporter> progress_;

@@ -49,6 +49,11 @@ struct EarlyStopConfig {
   double min_simulated_time_s = 0.0;    // [s] no verdict before this simulated time
   int check_every_rows = 4;             // [1] the rule is evaluated on history prefixes of k·this rows
   int min_rows = 8;                     // [1] no verdict on fewer history rows
+  // Calibrated verdicts (docs/campaign.md "Early stop"): the prefix fit's ΔV∞ is scaled by the
+  // ratios final ΔV∞ / prefix ΔV∞ that the campaign's own finished runs showed at the same prefix.
+  bool calibrated = true;
+  int calibration_min_runs = 8;         // [1] finished runs a prefix length needs before it is trusted
+  double calibration_widening = 0.5;    // [1] the ratio band is widened by this × its width on each side
 };
 
 struct CampaignConfig {

@@ -14,6 +14,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -35,20 +36,53 @@ struct RunHistory {
 /// repeated by a restart).
 [[nodiscard]] std::optional<RunHistory> read_run_history(const std::filesystem::path& run_dir);
 
+/// What the campaign's own finished runs say about prefix fits: at a prefix of `rows` history rows,
+/// the ratios q = (ΔV∞ of the whole history) / (ΔV∞ of the prefix's trustworthy fit).
+struct PrefixRatio {
+  std::size_t rows = 0;
+  double ratio = 0.0;
+};
+/// The ratios of one finished run on the rule's prefix grid (k·check_every_rows ≥ min_rows rows);
+/// empty when its own ΔV∞ is not trustworthy (`final_delta_v_inf` empty).
+[[nodiscard]] std::vector<PrefixRatio> prefix_ratios(const RunHistory& history, std::optional<double> final_delta_v_inf,
+                                                     const EarlyStopConfig& rule);
+
+/// The band of ratios per prefix length over a set of finished runs (a deterministic function of
+/// that set: the runs the run's scan learned from).
+struct PrefixCalibration {
+  struct Band {
+    double low = 0.0, high = 0.0;  // widened min and max of the ratios
+    int runs = 0;
+  };
+  std::map<std::size_t, Band> by_rows;
+  int runs = 0;                    // finished runs with a trustworthy ΔV∞ that contributed
+  [[nodiscard]] const Band* band(std::size_t rows, int min_runs) const;
+};
+[[nodiscard]] PrefixCalibration calibrate_prefixes(const std::vector<std::vector<PrefixRatio>>& runs,
+                                                   const EarlyStopConfig& rule);
+
 struct EarlyStopVerdict {
   std::size_t decision_rows = 0;     // length of the prefix that decided
   double decision_time_s = 0.0;      // its last simulated time
-  double delta_v_inf_m_s = 0.0;      // the extrapolated ΔV∞ of that prefix
+  double delta_v_inf_m_s = 0.0;      // the forecast ΔV∞: the prefix's, scaled by the band's middle when calibrated
   double delta_v_inf_stderr_m_s = 0.0;
+  bool calibrated = false;           // decided by the calibrated band (else by the prefix's own ±margin·σ)
+  double forecast_low_m_s = 0.0, forecast_high_m_s = 0.0;  // the interval that missed the window
+  double prefix_delta_v_inf_m_s = 0.0;  // the prefix fit's own ΔV∞
   nlohmann::json fit;                // extrapolate::to_json of the deciding fit
   [[nodiscard]] std::string describe(const CampaignConfig& config) const;
 };
 
 /// Evaluates the rule on the prefixes not yet evaluated: those longer than `evaluated_rows` and
 /// no longer than history.rows(). Updates `evaluated_rows`; returns the first firing prefix.
+/// With a calibration, a prefix whose length has a band of ≥ calibration_min_runs runs is judged by
+/// the band (ΔV∞ in [prefix ΔV∞ · low, prefix ΔV∞ · high], no min_simulated_time_s); any other
+/// prefix by the prefix's own interval ±margin·σ, and only from min_simulated_time_s on.
 [[nodiscard]] std::optional<EarlyStopVerdict> evaluate_early_stop(const RunHistory& history, const CampaignConfig& config,
-                                                                  std::size_t& evaluated_rows);
+                                                                  std::size_t& evaluated_rows,
+                                                                  const PrefixCalibration* calibration = nullptr);
 /// The whole history from the start: the verdict a run gets whenever it is judged.
-[[nodiscard]] std::optional<EarlyStopVerdict> early_stop_verdict(const RunHistory& history, const CampaignConfig& config);
+[[nodiscard]] std::optional<EarlyStopVerdict> early_stop_verdict(const RunHistory& history, const CampaignConfig& config,
+                                                                 const PrefixCalibration* calibration = nullptr);
 
 }  // namespace deflect::campaign
