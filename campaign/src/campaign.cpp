@@ -127,10 +127,7 @@ CampaignRunner::CampaignRunner(const RunOptions& options)
   campaign_ = store_.only_campaign();
   config_ = campaign_config_from_json(campaign_.config, campaign_.config_path);
   // From the stored config, before --cores: a resume on other cores plans the same scans.
-  if (config_.overlap_scans) {
-    const int per_run = std::max(1, config_.launcher.ranks_per_run * config_.launcher.threads_per_rank);
-    overlap_runs_ = std::max(1, config_.launcher.cores / per_run);
-  }
+  overlap_runs_ = overlap_runs_of(config_);
   if (options_.launcher_kind) config_.launcher.kind = *options_.launcher_kind;
   if (options_.cores) config_.launcher.cores = *options_.cores;
   if (options_.poll_interval_s) config_.poll_interval_s = *options_.poll_interval_s;
@@ -166,19 +163,7 @@ const RunJudgement& CampaignRunner::judgement_of(const db::RunRecord& run) {
 
 std::set<std::int64_t> CampaignRunner::runs_learned_by(std::size_t scan_order, const std::vector<db::ScanRecord>& scans,
                                                        const std::vector<db::RunRecord>& runs) const {
-  std::map<std::int64_t, std::size_t> order_of_scan;
-  for (std::size_t s = 0; s < scans.size(); ++s) order_of_scan[scans[s].id] = s;
-  std::set<std::int64_t> learned, previous;
-  for (const auto& run : runs) {
-    if (run.rerun_of) continue;
-    const auto it = order_of_scan.find(run.scan_id);
-    if (it == order_of_scan.end() || it->second >= scan_order) continue;
-    learned.insert(run.id);
-    if (it->second + 1 == scan_order) previous.insert(run.id);
-  }
-  int left_out = 0;  // the previous scan's last runs by id (submission order)
-  for (auto it = previous.rbegin(); it != previous.rend() && left_out < overlap_runs_; ++it, ++left_out) learned.erase(*it);
-  return learned;
+  return campaign::runs_learned_by(scan_order, scans, runs, overlap_runs_);
 }
 
 const PrefixCalibration* CampaignRunner::calibration_for(const db::RunRecord& run) {

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include <stdexcept>
+#include <string_view>
 
 namespace deflect::campaign {
 
@@ -51,6 +52,13 @@ std::string self_executable() {
   const ssize_t n = ::readlink("/proc/self/exe", buffer.data(), buffer.size() - 1);
   if (n <= 0) throw std::runtime_error("cannot read /proc/self/exe to find the deflect executable");
   buffer.resize(static_cast<std::size_t>(n));
+  // Rebuilt while the campaign runs: the kernel names the old file "<path> (deleted)"; the path now
+  // holds the new binary, which is what the user meant to run.
+  constexpr std::string_view deleted = " (deleted)";
+  if (buffer.size() > deleted.size() && buffer.ends_with(deleted)) {
+    const std::string rebuilt = buffer.substr(0, buffer.size() - deleted.size());
+    if (::access(rebuilt.c_str(), X_OK) == 0) return rebuilt;
+  }
   return buffer;
 }
 

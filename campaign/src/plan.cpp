@@ -9,6 +9,7 @@
 #include "deflect/surrogate/regression_tree.hpp"
 
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <limits>
 
@@ -168,6 +169,29 @@ ScanPlan plan_scan(const CampaignConfig& config, const ScanPosition& position, c
   plan.summary = summary;
   plan.points = to_physical_rows(phase.space, picks);
   return plan;
+}
+
+int overlap_runs_of(const CampaignConfig& config) {
+  if (!config.overlap_scans) return 0;
+  const int per_run = std::max(1, config.launcher.ranks_per_run * config.launcher.threads_per_rank);
+  return std::max(1, config.launcher.cores / per_run);
+}
+
+std::set<std::int64_t> runs_learned_by(std::size_t scan_order, const std::vector<db::ScanRecord>& search_scans,
+                                       const std::vector<db::RunRecord>& runs, int overlap_runs) {
+  std::map<std::int64_t, std::size_t> order_of_scan;
+  for (std::size_t s = 0; s < search_scans.size(); ++s) order_of_scan[search_scans[s].id] = s;
+  std::set<std::int64_t> learned, previous;
+  for (const auto& run : runs) {
+    if (run.rerun_of) continue;
+    const auto it = order_of_scan.find(run.scan_id);
+    if (it == order_of_scan.end() || it->second >= scan_order) continue;
+    learned.insert(run.id);
+    if (it->second + 1 == scan_order) previous.insert(run.id);
+  }
+  int left_out = 0;
+  for (auto it = previous.rbegin(); it != previous.rend() && left_out < overlap_runs; ++it, ++left_out) learned.erase(*it);
+  return learned;
 }
 
 }  // namespace deflect::campaign

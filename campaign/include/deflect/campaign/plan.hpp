@@ -3,11 +3,13 @@
 // The scan's random numbers come from sampling::scan_seed(campaign seed, scan index) alone, so a
 // campaign that is interrupted and resumed plans exactly what an uninterrupted one would.
 #include "deflect/campaign/config.hpp"
+#include "deflect/db/records.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -47,5 +49,16 @@ struct ScanPlan {
 /// batch.max. At most max_new_runs points are returned (the campaign budget; < 0: no limit).
 [[nodiscard]] ScanPlan plan_scan(const CampaignConfig& config, const ScanPosition& position,
                                  const std::vector<KnownRun>& known, int max_new_runs = -1);
+
+/// How many runs of the previous scan a scan does not wait for (docs/campaign.md "Planning"):
+/// launcher cores / (ranks × threads per run) with overlap_scans, else 0.
+[[nodiscard]] int overlap_runs_of(const CampaignConfig& config);
+
+/// Ids of the search runs that the search scan numbered `scan_order` (0-based among the search
+/// scans, in order) learns from: every run of the earlier scans but the previous scan's last
+/// `overlap_runs` runs by id (submission order). Re-runs are never learned from. The early-stop
+/// calibration of that scan's runs uses the same set.
+[[nodiscard]] std::set<std::int64_t> runs_learned_by(std::size_t scan_order, const std::vector<db::ScanRecord>& search_scans,
+                                                     const std::vector<db::RunRecord>& runs, int overlap_runs);
 
 }  // namespace deflect::campaign

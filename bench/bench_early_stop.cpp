@@ -1,0 +1,134 @@
+// Early stop replayed on a campaign whose runs all went to t_end (early_stop.enabled false, e.g. a
+// demo or recovery campaign made so): for every search run, the verdict the campaign would have
+// given (the same function, the same calibration set: the runs its scan learned from), against
+// what the run really did. Prints, for the calibrated rule and the prefix-sigma rule alone:
+// the share of the simulated time of missing runs that a stop would have saved, and the runs a stop
+// would have misjudged (successes and undecided runs stopped). Reading a run to its end is what
+// makes the misclassification count exact.
+//
+//   build/bench/bench_early_stop DB.sqlite [DB2.sqlite ...]
+#include "deflect/campaign/config.hpp"
+#include "deflect/campaign/monitor.hpp"
+#include "deflect/campaign/outcome.hpp"
+#include "deflect/campaign/plan.hpp"
+#include "deflect/db/store.hpp"
+
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <string>
+
+using namespace deflect;
+
+namespace {
+
+struct Tally {
+  double miss_time_s = 0.0, saved_on_misses_s = 0.0, saved_elsewhere_s = 0.0;
+  int misses = 0, misses_stopped = 0, successes = 0, successes_stopped = 0, undecided = 0, undecided_stopped = 0;
+  void add(const Tally& o) {
+    miss_time_s += o.miss_time_s, saved_on_misses_s += o.saved_on_misses_s, saved_elsewhere_s += o.saved_elsewhere_s;
+    misses += o.misses, misses_stopped += o.misses_stopped, successes += o.successes;
+    successes_stopped += o.successes_stopped, undecided += o.undecided, undecided_stopped += o.undecided_stopped;
+  }
+  void print(const std::string& label) const {
+    std::printf("  %-34s saved %5.1f%% of the misses' simulated time (%d of %d misses stopped); "
+                "successes stopped %d of %d; undecided stopped %d of %d\n",
+                label.c_str(), miss_time_s > 0 ? 100.0 * saved_on_misses_s / miss_time_s : 0.0, misses_stopped, misses,
+                successes_stopped, successes, undecided_stopped, undecided);
+  }
+};
+
+campaign::RunHistory history_of(const std::vector<db::HistorySample>& samples) {
+  campaign::RunHistory h;
+  for (const auto& s : samples) {
+    h.time_s.push_back(s.time_s);
+    h.delta_v_m_s.push_back(s.delta_v_m_s);
+  }
+  return h;
+}
+
+Tally replay(const db::Store& store, const db::CampaignRecord& record, campaign::CampaignConfig config) {
+  config.early_stop.enabled = true;
+  const double t_end = config.run_template.at(nlohmann::json::json_pointer(config.t_end_pointer)).get<double>();
+  auto scans = store.scans(record.id);
+  std::erase_if(scans, [](const db::ScanRecord& s) { return s.kind == "rerun"; });
+  const auto runs = store.runs(record.id);
+  std::map<std::int64_t, campaign::RunJudgement> judged;
+  std::map<std::int64_t, std::vector<campaign::PrefixRatio>> ratios;
+  for (const auto& run : runs) {
+    judged[run.id] = campaign::judge_run(record, run, store.metrics(run.id), store.fit(run.id, "delta_v"), store.fit(run.id, "beta"));
+    const auto& j = judged[run.id];
+    if (run.state == db::RunState::finished)
+      ratios[run.id] = campaign::prefix_ratios(history_of(store.history(run.id)),
+                                               j.delta_v.basis == campaign::DeltaVBasis::extrapolated ? j.delta_v.value : std::nullopt,
+                                               config.early_stop);
+  }
+  Tally tally;
+  for (std::size_t order = 0; order < scans.size(); ++order) {
+    const auto learned = campaign::runs_learned_by(order, scans, runs, campaign::overlap_runs_of(config));
+    std::vector<std::vector<campaign::PrefixRatio>> set;
+    for (const auto id : learned)
+      if (ratios.count(id)) set.push_back(ratios.at(id));
+    const auto calibration = campaign::calibrate_prefixes(set, config.early_stop);
+    for (const auto& run : runs) {
+      if (run.scan_id != scans[order].id || run.rerun_of || run.state != db::RunState::finished) continue;
+      const auto& j = judged.at(run.id);
+      const auto verdict = campaign::early_stop_verdict(history_of(store.history(run.id)), config,
+                                                        config.early_stop.calibrated ? &calibration : nullptr);
+      const double saved = verdict ? t_end - verdict->decision_time_s : 0.0;
+      switch (j.verdict) {
+        case campaign::Verdict::miss:
+          ++tally.misses;
+          tally.miss_time_s += t_end;
+          tally.misses_stopped += verdict ? 1 : 0;
+          tally.saved_on_misses_s += saved;
+          break;
+        case campaign::Verdict::success:
+          ++tally.successes;
+          tally.successes_stopped += verdict ? 1 : 0;
+          tally.saved_elsewhere_s += saved;
+          break;
+        default:
+          ++tally.undecided;
+          tally.undecided_stopped += verdict ? 1 : 0;
+          tally.saved_elsewhere_s += saved;
+          break;
+      }
+    }
+  }
+  return tally;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::cerr << "usage: bench_early_stop DB.sqlite [DB2.sqlite ...] (campaigns run with early_stop.enabled false)\n";
+    return 2;
+  }
+  Tally calibrated_total, sigma_total;
+  for (int a = 1; a < argc; ++a) {
+    const auto store = db::Store::open(argv[a], {.read_only = true});
+    const auto record = store.only_campaign();
+    auto config = campaign::campaign_config_from_json(record.config, record.config_path);
+    std::printf("%s (campaign %s): early_stop min_rows %d, check_every_rows %d, margin_sigma %g, "
+                "min_simulated_time_s %g, calibration_min_runs %d, widening %g\n",
+                argv[a], record.name.c_str(), config.early_stop.min_rows, config.early_stop.check_every_rows,
+                config.early_stop.margin_sigma, config.early_stop.min_simulated_time_s, config.early_stop.calibration_min_runs,
+                config.early_stop.calibration_widening);
+    config.early_stop.calibrated = true;
+    const auto calibrated = replay(store, record, config);
+    calibrated.print("calibrated:");
+    calibrated_total.add(calibrated);
+    config.early_stop.calibrated = false;
+    const auto sigma = replay(store, record, config);
+    sigma.print("prefix sigma only (before):");
+    sigma_total.add(sigma);
+  }
+  if (argc > 2) {
+    std::printf("all %d campaigns:\n", argc - 1);
+    calibrated_total.print("calibrated:");
+    sigma_total.print("prefix sigma only (before):");
+  }
+  return 0;
+}
