@@ -14,6 +14,7 @@
 #include "deflect/db/store.hpp"
 
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <map>
 #include <string>
@@ -70,6 +71,10 @@ Tally replay(const db::Store& store, const db::CampaignRecord& record, campaign:
     for (const auto id : learned)
       if (ratios.count(id)) set.push_back(ratios.at(id));
     const auto calibration = campaign::calibrate_prefixes(set, config.early_stop);
+    if (std::getenv("BENCH_VERBOSE") && config.early_stop.calibrated && order + 1 == scans.size()) {
+      std::printf("  band of the last scan (%d finished runs): rows [low, high] runs\n", calibration.runs);
+      for (const auto& [rows, b] : calibration.by_rows) std::printf("    %3zu [%.3f, %.3f] %d\n", rows, b.low, b.high, b.runs);
+    }
     for (const auto& run : runs) {
       if (run.scan_id != scans[order].id || run.rerun_of || run.state != db::RunState::finished) continue;
       const auto& j = judged.at(run.id);
@@ -118,8 +123,18 @@ int main(int argc, char** argv) {
                 config.early_stop.calibration_widening);
     config.early_stop.calibrated = true;
     const auto calibrated = replay(store, record, config);
-    calibrated.print("calibrated:");
+    calibrated.print("calibrated (" + config.early_stop.calibration_scale + "):");
     calibrated_total.add(calibrated);
+    for (const double widening : {0.0, 0.25, 1.0}) {
+      auto variant = config;
+      variant.early_stop.calibration_widening = widening;
+      for (const char* scale : {"ratio", "sigma"}) {
+        variant.early_stop.calibration_scale = scale;
+        char label[64];
+        std::snprintf(label, sizeof label, "  %s, widening %.2f:", scale, widening);
+        replay(store, record, variant).print(label);
+      }
+    }
     config.early_stop.calibrated = false;
     const auto sigma = replay(store, record, config);
     sigma.print("prefix sigma only (before):");

@@ -41,6 +41,7 @@ struct RunHistory {
 struct PrefixRatio {
   std::size_t rows = 0;
   double ratio = 0.0;
+  double z = 0.0;  // (final ΔV∞ − prefix ΔV∞) / σ of the prefix fit: the miss in the prefix's own units
 };
 /// The ratios of one finished run on the rule's prefix grid (k·check_every_rows ≥ min_rows rows);
 /// empty when its own ΔV∞ is not trustworthy (`final_delta_v_inf` empty).
@@ -51,7 +52,8 @@ struct PrefixRatio {
 /// that set: the runs the run's scan learned from).
 struct PrefixCalibration {
   struct Band {
-    double low = 0.0, high = 0.0;  // widened min and max of the ratios
+    double low = 0.0, high = 0.0;      // widened min and max of the ratios
+    double z_low = 0.0, z_high = 0.0;  // widened min and max of z
     int runs = 0;
   };
   std::map<std::size_t, Band> by_rows;
