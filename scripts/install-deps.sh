@@ -26,6 +26,8 @@ REFERENCE_PACKAGES+=(python3-pandas)
 REFERENCE_PACKAGES+=(python3-pysph)
 # The Slurm launcher's test cluster (scripts/slurm-local.sh) and the headless browser of the report test.
 REFERENCE_PACKAGES+=(slurm-wlm munge chromium)
+# The viewer test: ParaView opens a run's XDMF off-screen (pvbatch under xvfb-run, which needs xauth).
+REFERENCE_PACKAGES+=(paraview python3-paraview xvfb xauth)
 
 missing=()
 for p in "${BUILD_PACKAGES[@]}" "${REFERENCE_PACKAGES[@]}" ${DEFLECT_EXTRA_PACKAGES:-}; do

@@ -63,3 +63,12 @@ add_subdirectory(mpi_io)
 
 # Fuzz targets: their corpora replayed as tests (scripts/fuzz.sh runs them under libFuzzer).
 add_subdirectory(fuzz)
+
+# A real viewer: a short impact run's XDMF opened with ParaView's default reader under xvfb-run
+# (tests/viewer/paraview_test.sh); SKIP (exit 77) only where pvbatch is not installed.
+add_test(NAME "viewer: ParaView opens a run's snapshot (default XDMF3 reader, counts, ranges, image)"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/viewer/paraview_test.sh $<TARGET_FILE:deflect> ${CMAKE_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/viewer-paraview)
+set_tests_properties("viewer: ParaView opens a run's snapshot (default XDMF3 reader, counts, ranges, image)" PROPERTIES
+                     SKIP_RETURN_CODE 77 TIMEOUT 600
+                     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")

@@ -39,6 +39,20 @@ DatasetShape shape_of(const std::string& file, const std::string& dataset_path) 
   return shape;
 }
 
+std::vector<std::int64_t> read_int64(const std::string& file, const std::string& dataset_path) {
+  const hid_t h5 = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(h5 >= 0);
+  const hid_t dataset = H5Dopen2(h5, dataset_path.c_str(), H5P_DEFAULT);
+  REQUIRE(dataset >= 0);
+  const hid_t space = H5Dget_space(dataset);
+  std::vector<std::int64_t> values(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+  CHECK(H5Dread(dataset, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0);
+  H5Sclose(space);
+  H5Dclose(dataset);
+  H5Fclose(h5);
+  return values;
+}
+
 std::vector<hsize_t> parse_dimensions(const std::string& text) {
   std::istringstream in(text);
   std::vector<hsize_t> dims;
@@ -95,6 +109,11 @@ TEST_CASE("xdmf sidecar describes every snapshot dataset", "[output][xdmf]") {
   const auto& topology = grid.only_child("Topology");
   CHECK(topology.attribute("TopologyType") == "Polyvertex");
   CHECK(topology.attribute("NumberOfElements") == std::to_string(count));
+  // ParaView's XDMF3 reader builds no cells from a Polyvertex topology without connectivity.
+  CHECK(topology.attribute("NodesPerElement") == "1");
+  const std::string connectivity = check_data_item(topology.only_child("DataItem"), scratch, "snap_0003.h5");
+  CHECK(connectivity == "/connectivity");
+  CHECK(read_int64(h5_path, connectivity) == std::vector<std::int64_t>{0, 1, 2, 3, 4});
 
   const auto& geometry = grid.only_child("Geometry");
   CHECK(geometry.attribute("GeometryType") == "XYZ");

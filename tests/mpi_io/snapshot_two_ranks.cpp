@@ -61,9 +61,13 @@ void write(const std::string& path, const OwnedParticles& owned, MPI_Comm comm) 
 }
 
 // The file itself must hold rank 0's rows first, then rank 1's (contiguous hyperslabs, rank order).
-std::vector<std::int64_t> ids_in_file_order(const std::string& path) {
+std::vector<std::int64_t> int64_dataset(const std::string& path, const char* name) {
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  const hid_t dataset = H5Dopen2(file, "/particles/id", H5P_DEFAULT);
+  const hid_t dataset = H5Dopen2(file, name, H5P_DEFAULT);
+  if (dataset < 0) {
+    H5Fclose(file);
+    return {};
+  }
   const hid_t space = H5Dget_space(dataset);
   std::vector<std::int64_t> ids(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
   H5Dread(dataset, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ids.data());
@@ -90,7 +94,11 @@ void check_snapshot(const std::string& path, std::int64_t total, int rank_count,
   std::vector<std::int64_t> expected_order;
   for (int rank = 0; rank < rank_count; ++rank)
     for (const auto id : particles_for(rank, rank_count, total, owned_by_last_rank).ids) expected_order.push_back(id);
-  expect(ids_in_file_order(path) == expected_order, "rows in rank order in the file");
+  expect(int64_dataset(path, "/particles/id") == expected_order, "rows in rank order in the file");
+  // The XDMF topology's connectivity numbers the file's rows 0..N-1 across the ranks' hyperslabs.
+  std::vector<std::int64_t> rows(static_cast<std::size_t>(total));
+  for (std::int64_t k = 0; k < total; ++k) rows[static_cast<std::size_t>(k)] = k;
+  expect(int64_dataset(path, "/connectivity") == rows, "connectivity 0..N-1 in file order");
 }
 
 }  // namespace

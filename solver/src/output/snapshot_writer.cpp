@@ -3,6 +3,7 @@
 #include <cstring>
 #include <filesystem>
 #include <set>
+#include <vector>
 #include <stdexcept>
 
 #include "deflect/solver/output.hpp"
@@ -100,11 +101,12 @@ ParticleRange rank_ordered_range(std::int64_t local_count, MPI_Comm comm) {
   return range;
 }
 
-// Creates /particles/<name> and writes this rank's rows [offset, offset + local) collectively.
+// Creates <group_path><name> and writes this rank's rows [offset, offset + local) collectively.
 void write_particle_dataset(hid_t group, const std::string& name, const std::string& unit, int components,
                             hid_t file_type, hid_t memory_type, const void* data, std::int64_t local_count,
-                            const ParticleRange& range, hid_t transfer, const std::string& file) {
-  const std::string what = "writing dataset /particles/" + name;
+                            const ParticleRange& range, hid_t transfer, const std::string& file,
+                            const std::string& group_path = "/particles/") {
+  const std::string what = "writing dataset " + group_path + name;
   const int rank = components == 1 ? 1 : 2;
   const hsize_t file_dims[2] = {static_cast<hsize_t>(range.total), static_cast<hsize_t>(components)};
   Handle file_space = detail::checked_space(H5Screate_simple(rank, file_dims, nullptr), file, what);
@@ -207,6 +209,11 @@ void write_snapshot(const std::string& h5_path, MPI_Comm comm, double time, std:
       write_particle_dataset(particles.get(), field.name, "1", 1, H5T_STD_I64LE, H5T_NATIVE_INT64,
                              field.values.data(), local_count, range, transfer.get(), h5_path);
     check(particles.close(), h5_path, "closing /particles");
+    // The XDMF topology's connectivity: row k is vertex k. Kept outside /particles, which holds fields only.
+    std::vector<std::int64_t> vertices(static_cast<std::size_t>(local_count));
+    for (std::int64_t k = 0; k < local_count; ++k) vertices[static_cast<std::size_t>(k)] = range.offset + k;
+    write_particle_dataset(root.get(), std::string(detail::connectivity_dataset).substr(1), "1", 1, H5T_STD_I64LE,
+                           H5T_NATIVE_INT64, vertices.data(), local_count, range, transfer.get(), h5_path, "/");
     check(root.close(), h5_path, "closing /");
     check(file.close(), h5_path, "closing " + temporary);  // collective; all data is in the file after this
   }

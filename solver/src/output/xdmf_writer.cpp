@@ -69,8 +69,13 @@ void write_xdmf(const std::string& xdmf_path, const std::string& h5_file_name, d
       << "  <Domain>\n"
       << "    <Grid Name=\"particles\" GridType=\"Uniform\">\n"
       << "      <Time Value=\"" << time_text << "\"/>\n"
+      // One vertex cell per particle. The connectivity DataItem is required in practice: without it
+      // ParaView's default (XDMF3) reader builds no cells, and its default representations draw nothing.
       << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << particle_count
-      << "\" NodesPerElement=\"1\"/>\n"
+      << "\" NodesPerElement=\"1\">\n"
+      << "        <DataItem Dimensions=\"" << particle_count << "\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">"
+      << escape_xml(h5_file_name) << ":" << connectivity_dataset << "</DataItem>\n"
+      << "      </Topology>\n"
       << "      <Geometry GeometryType=\"XYZ\">\n";
   write_data_item(out, "        ", h5_file_name, particle_count, *position);
   out << "      </Geometry>\n";
