@@ -7,6 +7,9 @@
 #include "deflect/solver/config.hpp"
 #include "deflect/solver/output.hpp"
 #include "deflect/solver/run.hpp"
+#include "deflect/solver/run_estimate.hpp"
+#include "deflect/sampling/designs.hpp"
+#include "deflect/sampling/random.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -122,6 +125,28 @@ void extrapolate_command(const std::string& path, const std::string& quantity, b
   for (const auto& problem : fit.problems) std::cout << "  - " << problem << "\n";
 }
 
+// What each run will keep on disk in snapshots, measured on one snapshot of a run's set-up (at a point
+// of the first phase drawn with the campaign's seed: material parameters do not change the count).
+void print_disk_cost(const CampaignConfig& config, std::ostream& out) {
+  if (!config.run_template.contains("problem")) return;  // a template some other program runs
+  try {
+    const auto& space = config.phases.front().space;
+    sampling::Rng rng(config.seed);
+    std::vector<double> unit(space.dimension());
+    sampling::draw_unit_point(space, rng, unit);
+    const Eigen::VectorXd physical = space.to_physical(unit);
+    const auto spec = make_run_spec(config, std::vector<double>(physical.data(), physical.data() + physical.size()));
+    const auto estimate = solver::estimate_run(spec, config.file, config.base_dir, fs::temp_directory_path().string());
+    const auto kib = [](std::int64_t bytes) { return std::to_string((bytes + 1023) / 1024) + " KiB"; };
+    out << "disk per run: " << estimate.snapshots << " snapshots x " << kib(estimate.snapshot_bytes) << " = "
+        << kib(estimate.snapshot_bytes_total()) << " (" << estimate.particles << " particles; campaign/snapshots "
+        << (config.snapshots.empty() ? "not set, the template's controls/snapshot_interval_s" : "\"" + config.snapshots + "\"")
+        << "; checkpoints, up to controls/keep_checkpoints of about that size each, come on top)\n";
+  } catch (const std::exception& e) {
+    out << "disk per run: not estimated (" << e.what() << ")\n";
+  }
+}
+
 }  // namespace
 
 void add_campaign_commands(CLI::App& app) {
@@ -143,7 +168,9 @@ void add_campaign_commands(CLI::App& app) {
       std::cout << "created campaign '" << config.name << "' (id " << id << ") in " << new_args->db << ": "
                 << config.phases.size() << " phases, " << scans << " scans, " << config.axis_names.size()
                 << " axes; target dV " << config.target_delta_v_m_s << " +- " << config.tolerance_m_s
-                << " m/s\nnext: deflect campaign run --db " << new_args->db << "\n";
+                << " m/s\n";
+      print_disk_cost(config, std::cout);
+      std::cout << "next: deflect campaign run --db " << new_args->db << "\n";
     });
   });
 

@@ -130,6 +130,10 @@ int run_cli(int argc, char** argv) {
   void register_report_command(CLI::App & app);
   register_report_command(app);
 
+  // `show` (campaign/src/show_cli.cpp): a slice picture of one run's snapshot.
+  void register_show_command(CLI::App & app);
+  register_show_command(app);
+
   // `demo` (campaign/src/demo.cpp): the hidden-truth inverse test, the README's first command.
   void add_demo_command(CLI::App & app);
   add_demo_command(app);

@@ -212,6 +212,40 @@ std::vector<Binding> read_bindings(ConfigSection& campaign, const nlohmann::json
   return bindings;
 }
 
+// "snapshots": what each run keeps to be looked at (docs/campaign.md). Written into the template's
+// controls, so every run, a demo's truth run and a re-run alike, writes the same snapshots.
+void apply_snapshot_choice(ConfigSection& campaign, CampaignConfig& config) {
+  if (config.snapshots.empty()) return;  // the template's own controls/snapshot_interval_s stand
+  const char* allowed = "\"none\", \"final\" or \"every N\" (a snapshot every N history samples, N >= 1)";
+  auto& controls = config.run_template["controls"];
+  if (!controls.is_object()) campaign.fail("snapshots", std::string(allowed) + " with a /controls object in the run template");
+  double interval = 0.0;
+  if (config.snapshots == "none") {
+    interval = 0.0;
+  } else if (config.snapshots == "final") {
+    // The run loop writes the initial state (t = 0) and, with an interval of t_end, the final one.
+    interval = config.run_template.at(nlohmann::json::json_pointer(config.t_end_pointer)).get<double>();
+  } else if (config.snapshots.rfind("every ", 0) == 0) {
+    const std::string count = config.snapshots.substr(6);
+    long n = 0;
+    std::size_t used = 0;
+    try {
+      n = std::stol(count, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != count.size() || n < 1 || n > 1'000'000) campaign.fail("snapshots", allowed);
+    const double history = controls.value("history_interval_s", 0.0);
+    if (!(history > 0.0))
+      campaign.fail("snapshots", std::string(allowed) + "; \"every N\" needs /controls/history_interval_s > 0");
+    // Snapshot k then falls on the step of history sample k·N (the loop's due() rule is the same).
+    interval = static_cast<double>(n) * history;
+  } else {
+    campaign.fail("snapshots", allowed);
+  }
+  controls["snapshot_interval_s"] = interval;
+}
+
 }  // namespace
 
 CampaignConfig campaign_config_from_json(const nlohmann::json& document, const std::string& file) {
@@ -285,6 +319,8 @@ CampaignConfig campaign_config_from_json(const nlohmann::json& document, const s
     campaign.fail("t_end_pointer", "a JSON pointer to the simulated end time [s] in the run template");
   }
   config.launcher = read_launcher(campaign.section("launcher"));
+  config.snapshots = campaign.text("snapshots", "");
+  apply_snapshot_choice(campaign, config);
   campaign.finish();
   return config;
 }

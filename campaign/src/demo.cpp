@@ -284,6 +284,7 @@ DemoSummary run_demo(const DemoOptions& options, std::ostream& out) {
   ReportOptions report;
   report.db_path = summary.db_path;
   report.output_path = (out_dir / "report.html").string();
+  report.truth_run_dir = (out_dir / "truth").string();  // its slices beside the best run's
   write_report(report);
   summary.report_path = report.output_path;
   summary.wall_time_s = seconds_since(start);

@@ -25,7 +25,11 @@ ReportSummary write_report(const ReportOptions& options) {
     if (!found) throw db::NotFoundError(options.db_path + ": no campaign named '" + options.campaign + "'");
     campaign = *found;
   }
-  const auto data = report_data(store, campaign.id, options);
+  if (options.slice_runs.size() > static_cast<std::size_t>(ReportOptions::max_slice_runs))
+    throw std::invalid_argument("--runs: at most " + std::to_string(ReportOptions::max_slice_runs) + " runs (got " +
+                                std::to_string(options.slice_runs.size()) + "); `deflect show` draws any run");
+  auto data = report_data(store, campaign.id, options);
+  data["slices"] = report_slices(store, data, options);
   const auto page = report_html(data);
 
   const std::filesystem::path out(options.output_path);
@@ -45,6 +49,7 @@ ReportSummary write_report(const ReportOptions& options) {
     summary.successful += run.at("successful").get<bool>() ? 1 : 0;
     summary.plots += run.at("history").at("t").empty() ? 0 : 1;
   }
+  for (const auto& sliced : data.at("slices")) summary.slices += static_cast<int>(sliced.at("pictures").size());
   return summary;
 }
 
@@ -54,11 +59,20 @@ void register_report_command(CLI::App& app) {
   report->add_option("--db", options->db_path, "Campaign database (opened read-only)")->required();
   report->add_option("-o,--out", options->output_path, "HTML file to write")->capture_default_str();
   report->add_option("--campaign", options->campaign, "Campaign name (default: the database's only campaign)");
+  report->add_option("--runs", options->slice_runs, "Run ids whose slices are drawn besides the best run's (at most 4)");
+  report->add_option("--truth-run", options->truth_run_dir, "A run folder drawn first as the truth run (deflect demo's truth/)")
+      ->check(CLI::ExistingDirectory);
+  report->add_option("--slice-times", options->slice_times, "Snapshot times per sliced run (0: no slices)")
+      ->check(CLI::Range(0, 20))
+      ->capture_default_str();
   report->callback([options] {
     try {
       const auto summary = write_report(*options);
       std::cout << "deflect report: " << options->output_path << " (" << summary.runs << " runs, " << summary.successful
-                << " successful, " << summary.plots << " plots, " << summary.bytes / 1024 << " KiB)\n";
+                << " successful, " << summary.plots << " plots, " << summary.slices << " slices, " << summary.bytes / 1024 << " KiB)\n";
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "deflect report: " << e.what() << "\n";
+      throw CLI::RuntimeError(2);
     } catch (const db::DbError& e) {
       // As for query and status: a database that is missing, foreign or damaged exits 1.
       std::cerr << "deflect report: " << e.what() << "\n";

@@ -58,7 +58,40 @@ caption { text-align: left; font-weight: 600; padding: 4px 0; }
 th, td { border: 1px solid #ddd; padding: 2px 6px; text-align: right; } th { background: #f4f4f4; }
 tr.success td { background: #eaf6ec; }
 #report-status { color: #999; font-size: 11px; margin-top: 30px; }
+h3 { font-size: 14px; margin: 14px 0 2px; } svg.slice { border: 1px solid #ddd; }
 )CSS";
+
+// The slice pictures as static markup: deflect drew them (campaign/slice.cpp), the script only counts
+// them. One block per run, one row of fields per snapshot time.
+std::string slices_section(const nlohmann::json& slices) {
+  std::size_t pictures = 0;
+  for (const auto& run : slices) pictures += run.at("pictures").size();
+  std::string out = "<h2>Slices through the impact point along the impactor's path</h2>\n";
+  out += "<div id=\"slices\" data-pictures=\"" + std::to_string(pictures) + "\">\n";
+  if (slices.empty()) out += "<p class=\"small\">No run to slice (no finished run; see docs/report.md).</p>\n";
+  for (const auto& run : slices) {
+    out += "<div class=\"slice-run\"><h3>" + escape_html(run.at("label").get<std::string>()) + "</h3>\n";
+    out += "<p class=\"small\">" + escape_html(run.at("run_dir").get<std::string>());
+    if (run.contains("plane_from")) out += " · plane from " + escape_html(run.at("plane_from").get<std::string>());
+    out += "</p>\n";
+    for (const auto& note : run.at("notes")) out += "<p class=\"small\">" + escape_html(note.get<std::string>()) + "</p>\n";
+    double row_time = -1.0;
+    bool open = false;
+    for (const auto& picture : run.at("pictures")) {
+      const double time = picture.at("time_s").get<double>();
+      if (!open || time != row_time) {
+        if (open) out += "</div>\n";
+        out += "<div class=\"figures\">";
+        open = true;
+        row_time = time;
+      }
+      out += picture.at("svg").get<std::string>();
+    }
+    if (open) out += "</div>\n";
+    out += "</div>\n";
+  }
+  return out + "</div>\n";
+}
 
 }  // namespace
 
@@ -73,11 +106,19 @@ std::string report_html(const nlohmann::json& data) {
   page += "<h2>ΔV(t) and its extrapolation</h2>\n<div id=\"fig-histories\" class=\"figures\"></div>\n";
   page += "<h2>Inputs and ΔV∞: parallel coordinates</h2>\n<div id=\"fig-parallel\" class=\"figures\"></div>\n";
   page += "<h2>ΔV∞ against β∞, crater size against strength</h2>\n<div id=\"fig-scatter\" class=\"figures\"></div>\n";
+  // The pictures travel as markup, not inside the script's data (where every quote would be escaped).
+  nlohmann::json script_data = data;
+  nlohmann::json slices = nlohmann::json::array();
+  if (script_data.is_object() && script_data.contains("slices")) {
+    slices = script_data.at("slices");
+    script_data.erase("slices");
+  }
+  page += slices_section(slices);
   page += "<h2>Successful parameter sets</h2>\n<div id=\"tab-success\"></div>\n";
   page += "<h2>Every run: ΔV(t) with its fit</h2>\n<div id=\"fig-panels\" class=\"figures\"></div>\n";
   page += "<details><summary>All runs (table)</summary><div id=\"tab-all\"></div></details>\n";
   page += "<div id=\"report-status\">REPORT-NOT-RUN</div>\n";
-  page += "<script type=\"application/json\" id=\"report-data\">" + json_for_script(data) + "</script>\n";
+  page += "<script type=\"application/json\" id=\"report-data\">" + json_for_script(script_data) + "</script>\n";
   page += "<script>" + std::string(detail::report_script) + "</script>\n</body>\n</html>\n";
   return page;
 }

@@ -1,7 +1,7 @@
 // The report page's plotting script. A small hand-written SVG layer instead of a charting library:
 // the page must open offline and stay one file, and the figures need only axes (linear and log10),
 // lines, markers, a shaded band and two colour maps — about 300 lines, no third-party code to inline.
-// The script ends by writing "REPORT-OK plots=N errors=M" into #report-status, which headless tests
+// The script ends by writing "REPORT-OK plots=N slices=S errors=M" into #report-status, which headless tests
 // (and curious users) read; window.onerror counts any script error there.
 namespace deflect::campaign::detail {
 
@@ -9,12 +9,12 @@ extern const char* const report_script;
 const char* const report_script = R"JS(
 "use strict";
 const NS = "http://www.w3.org/2000/svg";
-const state = { plots: 0, errors: 0, done: false };
+const state = { plots: 0, slices: 0, errors: 0, done: false };
 function status() {
   const el = document.getElementById("report-status");
   el.textContent = (state.done && state.errors === 0 ? "REPORT-OK" : "REPORT-INCOMPLETE") +
-                   " plots=" + state.plots + " errors=" + state.errors;
-  el.dataset.plots = state.plots; el.dataset.errors = state.errors;
+                   " plots=" + state.plots + " slices=" + state.slices + " errors=" + state.errors;
+  el.dataset.plots = state.plots; el.dataset.slices = state.slices; el.dataset.errors = state.errors;
 }
 window.addEventListener("error", function () { state.errors += 1; status(); });
 
@@ -289,6 +289,22 @@ function table(parent, list, caption) {
   return t;
 }
 
+// The slice pictures are static SVG in the page (drawn by deflect, not here); counted and checked so a
+// picture that lost its squares (or a page without the pictures it announces) does not say REPORT-OK.
+function checkSlices() {
+  const pictures = document.querySelectorAll("svg.slice");
+  let drawn = 0;
+  for (const svg of pictures) {
+    const squares = Array.from(svg.querySelectorAll("g.marks path")).filter(p => (p.getAttribute("d") || "").length > 0);
+    const box = svg.getBoundingClientRect();
+    if (squares.length > 0 && box.width > 0 && box.height > 0) drawn += 1;
+    else state.errors += 1;
+  }
+  const expected = Number((document.getElementById("slices") || { dataset: {} }).dataset.pictures || 0);
+  if (pictures.length !== expected) state.errors += 1;
+  state.slices = drawn;
+}
+
 function main() {
   const head = document.getElementById("summary");
   const counts = Object.keys(DATA.counts).map(k => DATA.counts[k] + " " + k).join(", ") || "no runs";
@@ -302,6 +318,7 @@ function main() {
   figureRunPanels(document.getElementById("fig-panels"));
   table(document.getElementById("tab-success"), runs.filter(r => r.successful), "Successful parameter sets (ΔV∞ within target ± tolerance)");
   table(document.getElementById("tab-all"), runs, "All runs");
+  checkSlices();
   state.done = true;
   status();
 }

@@ -128,3 +128,37 @@ TEST_CASE("bad campaign configs are refused naming the file, the pointer and wha
     for (const auto& fragment : c.expected) CHECK(message.find(fragment) != std::string::npos);
   }
 }
+
+TEST_CASE("campaign/snapshots sets every run's snapshot interval", "[config][snapshots]") {
+  // t_end 1 s, a history sample every 0.02 s (good_document's controls).
+  const auto interval_for = [](const char* choice) {
+    json doc = good_document();
+    doc["campaign"]["snapshots"] = choice;
+    const auto config = campaign_config_from_json(doc, "campaign.json");
+    CHECK(config.snapshots == choice);
+    // Every run's spec carries it, whatever its parameters.
+    const auto spec = deflect::campaign::make_run_spec(config, {50.0, 2e4, 3e5, 0.25});
+    return spec.at(json::json_pointer("/controls/snapshot_interval_s")).get<double>();
+  };
+  CHECK(interval_for("none") == 0.0);
+  CHECK(interval_for("final") == 1.0);              // t = 0 and t_end
+  CHECK(interval_for("every 10") == Approx(0.2));   // every 10th history sample
+  CHECK(interval_for("every 1") == Approx(0.02));
+  // Absent: the template's own controls stand.
+  json doc = good_document();
+  doc["controls"]["snapshot_interval_s"] = 0.5;
+  CHECK(campaign_config_from_json(doc, "campaign.json").run_template["controls"]["snapshot_interval_s"] == 0.5);
+
+  for (const char* bad : {"every", "every 0", "every -3", "every 2.5", "every 10x", "sometimes", "Final"}) {
+    json refused = good_document();
+    refused["campaign"]["snapshots"] = bad;
+    INFO(bad);
+    const auto message = error_of(refused);
+    CHECK(message.find("bad.json: /campaign/snapshots") != std::string::npos);
+    CHECK(message.find("\"none\", \"final\" or \"every N\"") != std::string::npos);
+  }
+  json no_history = good_document();
+  no_history["controls"].erase("history_interval_s");
+  no_history["campaign"]["snapshots"] = "every 5";
+  CHECK(error_of(no_history).find("needs /controls/history_interval_s > 0") != std::string::npos);
+}

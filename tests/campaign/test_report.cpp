@@ -2,7 +2,9 @@
 // page opens in headless Chromium with every plot drawn and no script error.
 #include "deflect/campaign/launch_slurm.hpp"  // detail::run_command
 #include "deflect/campaign/report.hpp"
+#include "deflect/campaign/slice.hpp"
 #include "deflect/extrapolate/history_fit.hpp"
+#include "slice_test_support.hpp"
 
 #include <catch2/catch.hpp>
 #include <unistd.h>
@@ -144,7 +146,7 @@ FilledDb fill_database(const fs::path& dir) {
 
 // The status line the page script writes into <div id="report-status"> (the script's own text, also in
 // the DOM, never matches: it holds no digits after "plots=").
-const std::regex report_status(R"(<div id="report-status"[^>]*>(REPORT-[A-Z-]+) plots=(\d+) errors=(\d+)</div>)");
+const std::regex report_status(R"(<div id="report-status"[^>]*>(REPORT-[A-Z-]+) plots=(\d+) slices=(\d+) errors=(\d+)</div>)");
 
 bool chromium_available() { return ::access("/usr/bin/chromium", X_OK) == 0; }
 
@@ -257,6 +259,52 @@ TEST_CASE("report page is one self-contained file", "[report]") {
   CHECK(closings == 2);  // the data block and the script
 }
 
+TEST_CASE("report slices: the truth run, the best match and --runs, the page growing within its bound", "[report][slice]") {
+  Scratch scratch;
+  const auto filled = fill_database(scratch.dir);
+  campaign::ReportOptions options;
+  options.db_path = filled.path;
+  options.output_path = (scratch.dir / "report.html").string();
+  const auto without = campaign::write_report(options);
+  CHECK(without.slices == 0);  // the best run's folder holds no snapshots: a note, no picture
+
+  const test::SyntheticRun synthetic;
+  for (const char* dir : {"truth", "run0", "run1", "run2", "run5"}) synthetic.write(scratch.dir / dir);
+  options.truth_run_dir = (scratch.dir / "truth").string();
+  db::OpenOptions read_only;
+  read_only.read_only = true;
+  read_only.create = false;
+  std::int64_t run5 = 0;
+  {
+    const auto store = db::Store::open(filled.path, read_only);
+    for (const auto& run : store.runs(store.only_campaign().id))
+      if (fs::path(run.run_dir).filename() == "run5") run5 = run.id;
+  }
+  REQUIRE(run5 > 0);
+  options.slice_runs = {run5};
+  const auto with = campaign::write_report(options);
+  CHECK(with.slices == 3 * 2 * 4);  // truth, best, run 5: 2 snapshot times × 4 fields each
+  std::ifstream in(options.output_path);
+  const std::string page((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t bound = static_cast<std::size_t>(with.slices) * campaign::slice_svg_bound(options.slice_max_marks) + 4096;
+  std::cout << "report slices: " << with.slices << " pictures add " << (with.bytes - without.bytes) / 1024 << " KiB (bound "
+            << bound / 1024 << " KiB)\n";
+  CHECK(with.bytes - without.bytes <= bound);
+  CHECK(page.find("<h3>truth run</h3>") < page.find("<h3>best successful run"));
+  CHECK(page.find("<h3>run " + std::to_string(run5) + "</h3>") != std::string::npos);
+  CHECK(page.find("data-pictures=\"24\"") != std::string::npos);
+  // Still one file: the pictures are markup, not another script or a fetched image.
+  CHECK(page.find("<img") == std::string::npos);
+  std::size_t closings = 0;
+  for (auto at = page.find("</script>"); at != std::string::npos; at = page.find("</script>", at + 1)) ++closings;
+  CHECK(closings == 2);
+
+  options.slice_runs = {999};
+  CHECK_THROWS_WITH(campaign::write_report(options), Catch::Contains("--runs: no run 999"));
+  options.slice_runs = {1, 2, 3, 4, 5};
+  CHECK_THROWS_WITH(campaign::write_report(options), Catch::Contains("at most 4 runs"));
+}
+
 TEST_CASE("report page loads in headless Chromium with every plot and no console error", "[report][browser]") {
   if (!chromium_available()) {
     WARN("SKIPPED: /usr/bin/chromium is not installed (Debian package chromium)");
@@ -267,7 +315,12 @@ TEST_CASE("report page loads in headless Chromium with every plot and no console
   campaign::ReportOptions options;
   options.db_path = filled.path;
   options.output_path = (scratch.dir / "report.html").string();
+  // Snapshots for the truth and the runs that can be the best match: 2 times × 4 fields each.
+  const test::SyntheticRun synthetic;
+  for (const char* dir : {"truth", "run0", "run1", "run2"}) synthetic.write(scratch.dir / dir);
+  options.truth_run_dir = (scratch.dir / "truth").string();
   const auto summary = campaign::write_report(options);
+  CHECK(summary.slices == 2 * 2 * 4);
   const auto loaded = load_in_chromium(options.output_path, scratch.dir / "profile");
   REQUIRE(loaded.exit_code == 0);
   const auto console = console_lines(loaded.log);
@@ -278,7 +331,18 @@ TEST_CASE("report page loads in headless Chromium with every plot and no console
   std::cout << "report in Chromium: " << status.str(0) << " (expected plots=" << summary.plots << ")\n";
   CHECK(status.str(1) == "REPORT-OK");
   CHECK(std::stoi(status.str(2)) == summary.plots);
-  CHECK(std::stoi(status.str(3)) == 0);
+  CHECK(std::stoi(status.str(3)) == summary.slices);  // each present, laid out and holding squares
+  CHECK(std::stoi(status.str(4)) == 0);
+  // The pictures in the DOM: the truth run's first, then the best run's, each with its squares.
+  const std::regex slice_svg(R"re(<svg[^>]*class="slice"[^>]*data-marks="(\d+)")re");
+  int slices = 0;
+  for (auto it = std::sregex_iterator(loaded.dom.begin(), loaded.dom.end(), slice_svg); it != std::sregex_iterator(); ++it) {
+    ++slices;
+    // The layer through the impact point (11 × 11) and the impactor (t = 0) or the 3 ejecta (later).
+    CHECK((std::stoi((*it)[1]) == 11 * 11 + 1 || std::stoi((*it)[1]) == 11 * 11 + 3));
+  }
+  CHECK(slices == summary.slices);
+  CHECK(loaded.dom.find("<h3>truth run</h3>") < loaded.dom.find("<h3>best successful run"));
   // The plots are in the DOM with content: one <svg class="plot"> each, lines and markers drawn.
   const std::regex svg_plot(R"(<svg[^>]*class="plot")");
   const auto svgs = std::distance(std::sregex_iterator(loaded.dom.begin(), loaded.dom.end(), svg_plot), std::sregex_iterator());
@@ -317,5 +381,5 @@ TEST_CASE("report browser check notices a script error (control)", "[report][bro
   REQUIRE(std::regex_search(loaded.dom, status, report_status));
   std::cout << "control: status " << status.str(0) << "\n";
   CHECK(status.str(1) != "REPORT-OK");
-  CHECK(std::stoi(status.str(3)) > 0);
+  CHECK(std::stoi(status.str(4)) > 0);
 }

@@ -62,6 +62,14 @@ HeightMap ImpactDiagnostics::height_map(const ParticleStore& store) const {
   return map;
 }
 
+std::vector<std::int64_t> ImpactDiagnostics::ejecta_flags(const ParticleStore& store) const {
+  const auto& x = store.get<field::Position>();
+  const auto& v = store.get<field::Velocity>();
+  std::vector<std::int64_t> flags(store.n_owned());
+  for (std::size_t i = 0; i < store.n_owned(); ++i) flags[i] = ejecta_.is_ejecta(x[i], v[i]) ? 1 : 0;
+  return flags;
+}
+
 ImpactSample ImpactDiagnostics::sample(const ParticleStore& store) const {
   const MomentumBudget local =
       local_budget(store, ejecta_, setup_.problem.target_material_id, setup_.problem.damage_threshold);

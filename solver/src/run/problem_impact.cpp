@@ -108,6 +108,12 @@ class ImpactProblem final : public RunProblem {
     return crater;
   }
 
+  // The classification the history's ejecta mass uses, so a picture shows exactly what ΔV excluded.
+  std::vector<std::pair<std::string, std::vector<std::int64_t>>> snapshot_int_fields(
+      const ParticleStore& store) const override {
+    return {{"ejecta", diagnostics_->ejecta_flags(store)}};
+  }
+
   nlohmann::json setup_summary() const override {
     return {{"particles", impact::to_json(summary_)}, {"geometry", geometry_json_}};
   }

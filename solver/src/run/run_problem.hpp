@@ -9,6 +9,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace deflect::solver::run {
@@ -33,6 +34,12 @@ class RunProblem {
   virtual std::vector<double> measurement_times_s() const { return {}; }
   /// One measurement of the current state. Collective.
   virtual nlohmann::json measure(const Simulation&) const { return nlohmann::json::object(); }
+  /// Integer fields a snapshot carries besides the particle store's (the impact's "ejecta" flag), one
+  /// value per owned particle of `store`. Collective-free.
+  virtual std::vector<std::pair<std::string, std::vector<std::int64_t>>> snapshot_int_fields(
+      const ParticleStore& /*store*/) const {
+    return {};
+  }
   /// What the set-up built (particle counts, masses), for result.json's "setup". Collective-free.
   virtual nlohmann::json setup_summary() const { return nlohmann::json::object(); }
 };

@@ -104,17 +104,20 @@ void remove_previous_outputs(const RunPaths& paths, bool keep_checkpoints) {
 }
 
 void write_snapshot_file(const RunPaths& paths, const Simulation& simulation, long index,
-                         const output::RunMetadata& metadata) {
+                         const output::RunMetadata& metadata, const run::RunProblem& problem) {
   char name[32];
   std::snprintf(name, sizeof name, "snap_%04ld.h5", index);
   if (simulation.domain().rank() == 0) fs::create_directories(paths.snapshots);
   MPI_Barrier(simulation.domain().comm());
   const auto flat = run::flatten_fields(simulation.particles(), role::output);
   const auto& store = simulation.particles();
+  const auto extra = problem.snapshot_int_fields(store);
+  auto int_views = flat.int_views();
+  for (const auto& [field_name, values] : extra) int_views.push_back({field_name, values});
   output::write_snapshot((fs::path(paths.snapshots) / name).string(), simulation.domain().comm(), simulation.time(),
                          simulation.step_count(),
                          std::span<const std::int64_t>(store.get<field::GlobalId>().data(), store.n_owned()),
-                         flat.views(), flat.int_views(), metadata);
+                         flat.views(), int_views, metadata);
 }
 
 nlohmann::json failed_metrics(double time) {
@@ -261,10 +264,14 @@ SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
       loop.history_last_step = simulation.step_count();
       loop.history_next_index = next_index(simulation.time(), controls.history_interval_s);
     };
+    long snapshot_last_step = -1;
     auto write_snapshot_if_due = [&](bool force) {
       if (controls.snapshot_interval_s <= 0.0) return;
       if (!force && !due(simulation.time(), loop.snapshot_next_index, controls.snapshot_interval_s)) return;
-      write_snapshot_file(paths, simulation, loop.snapshot_next_index, metadata);
+      // The closing snapshot is forced, but one written at this very step already shows that state.
+      if (force && snapshot_last_step == simulation.step_count()) return;
+      write_snapshot_file(paths, simulation, loop.snapshot_next_index, metadata, *problem);
+      snapshot_last_step = simulation.step_count();
       loop.snapshot_next_index = std::max(loop.snapshot_next_index + 1,
                                           next_index(simulation.time(), controls.snapshot_interval_s));
     };

@@ -68,6 +68,7 @@ struct CampaignConfig {
   double poll_interval_s = 1.0;     // [s] wall-clock between monitor passes
   std::string runs_dir;             // run folders; relative to the DB's folder; default "<db stem>-runs"
   std::string t_end_pointer = "/controls/t_end_s";  // where the template holds the simulated end time
+  std::string snapshots;            // "none" | "final" | "every N" (history samples); empty: the template's
   LauncherConfig launcher;
   nlohmann::json run_template;      // the document without "campaign" (relative paths made absolute)
 

@@ -36,6 +36,9 @@ class ImpactDiagnostics {
   static std::vector<output::HistoryWriter::Column> history_columns();
   std::vector<double> history_row(const ImpactSample& sample) const;
 
+  /// 1 for each owned particle that counts as ejecta now, else 0 (the rule of bookkeeping.hpp).
+  std::vector<std::int64_t> ejecta_flags(const ParticleStore& store) const;
+
   /// The crater now (needs initialise()). Collective.
   CraterFit crater(const ParticleStore& store) const;
 
