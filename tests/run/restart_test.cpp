@@ -80,6 +80,8 @@ TEST_CASE("the run folder holds run.json history checkpoints snapshots and resul
   for (const char* name : {"run.json", "history.h5", "history.h5.csv", "result.json", "snapshots/snap_0000.h5",
                            "snapshots/snap_0000.xdmf", "snapshots/snap_0002.h5"})
     CHECK(fs::exists(dir / name));
+  // t_end = 2 intervals: snapshots at 0, 1 and 2 intervals, the last one also the closing one (not twice).
+  CHECK_FALSE(fs::exists(dir / "snapshots/snap_0003.h5"));
   // keep_checkpoints = 2: only the newest two remain, and no temporary.
   std::size_t checkpoints = 0;
   for (const auto& entry : fs::directory_iterator(dir / "checkpoint")) {
