@@ -1,5 +1,6 @@
 // Command-line side of `deflect campaign new|run` and `deflect extrapolate` (docs/campaign.md).
 #include "deflect/campaign/campaign.hpp"
+#include "deflect/campaign/cost.hpp"
 #include "deflect/campaign/rerun.hpp"
 #include "cli_support.hpp"
 
@@ -14,6 +15,7 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -125,10 +127,13 @@ void extrapolate_command(const std::string& path, const std::string& quantity, b
   for (const auto& problem : fit.problems) std::cout << "  - " << problem << "\n";
 }
 
-// What each run will keep on disk in snapshots, measured on one snapshot of a run's set-up (at a point
-// of the first phase drawn with the campaign's seed: material parameters do not change the count).
-void print_disk_cost(const CampaignConfig& config, std::ostream& out) {
+// What the campaign will cost, before it runs: one run's set-up is built (at a point of the first
+// phase drawn with the campaign's seed; material parameters change neither the particle count nor,
+// much, the step), one snapshot of it is written to measure the disk per run, and its first
+// `benchmark_steps` steps are timed here to measure the core-seconds per step.
+void print_expected_cost(const CampaignConfig& config, std::ostream& out) {
   if (!config.run_template.contains("problem")) return;  // a template some other program runs
+  constexpr int benchmark_steps = 20;
   try {
     const auto& space = config.phases.front().space;
     sampling::Rng rng(config.seed);
@@ -136,14 +141,32 @@ void print_disk_cost(const CampaignConfig& config, std::ostream& out) {
     sampling::draw_unit_point(space, rng, unit);
     const Eigen::VectorXd physical = space.to_physical(unit);
     const auto spec = make_run_spec(config, std::vector<double>(physical.data(), physical.data() + physical.size()));
-    const auto estimate = solver::estimate_run(spec, config.file, config.base_dir, fs::temp_directory_path().string());
+    const auto estimate =
+        solver::estimate_run(spec, config.file, config.base_dir, fs::temp_directory_path().string(), benchmark_steps);
     const auto kib = [](std::int64_t bytes) { return std::to_string((bytes + 1023) / 1024) + " KiB"; };
     out << "disk per run: " << estimate.snapshots << " snapshots x " << kib(estimate.snapshot_bytes) << " = "
         << kib(estimate.snapshot_bytes_total()) << " (" << estimate.particles << " particles; campaign/snapshots "
         << (config.snapshots.empty() ? "not set, the template's controls/snapshot_interval_s" : "\"" + config.snapshots + "\"")
         << "; checkpoints, up to controls/keep_checkpoints of about that size each, come on top)\n";
+    if (estimate.benchmark_steps == 0) return;
+    const CostPlan plan = cost_plan(config, estimate.core_seconds());
+    char text[512];
+    std::snprintf(text, sizeof text,
+                  "expected cost: %d to %d runs x %.3g core-h = %.3g to %.3g core-h (one run: ~%.0f steps to %.3g s at "
+                  "%.3g s per step on %d core(s), measured over its first %d steps here)\n",
+                  plan.runs_min, plan.runs_max, plan.core_hours_per_run, plan.core_hours_min(), plan.core_hours_max(),
+                  estimate.steps(), estimate.t_end_s, estimate.benchmark_wall_s / estimate.benchmark_steps,
+                  estimate.benchmark_threads, estimate.benchmark_steps);
+    out << text;
+    const bool minutes = plan.wall_hours_max() < 1.5;
+    const double per_hour = minutes ? 60.0 : 1.0;
+    std::snprintf(text, sizeof text,
+                  "  on the launcher's %d cores (%d per run, %d runs at a time): about %.3g to %.3g %s wall\n",
+                  config.launcher.cores, plan.cores_per_run, plan.runs_at_a_time, plan.wall_hours_min() * per_hour,
+                  plan.wall_hours_max() * per_hour, minutes ? "min" : "h");
+    out << text;
   } catch (const std::exception& e) {
-    out << "disk per run: not estimated (" << e.what() << ")\n";
+    out << "disk and cost per run: not estimated (" << e.what() << ")\n";
   }
 }
 
@@ -169,7 +192,7 @@ void add_campaign_commands(CLI::App& app) {
                 << config.phases.size() << " phases, " << scans << " scans, " << config.axis_names.size()
                 << " axes; target dV " << config.target_delta_v_m_s << " +- " << config.tolerance_m_s
                 << " m/s\n";
-      print_disk_cost(config, std::cout);
+      print_expected_cost(config, std::cout);
       std::cout << "next: deflect campaign run --db " << new_args->db << "\n";
     });
   });

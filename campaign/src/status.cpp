@@ -82,6 +82,14 @@ CampaignStatus campaign_status(const db::Store& store, const std::string& campai
     }
   }
   if (wall_count > 0) status.mean_run_wall_s = wall_sum / wall_count;
+  // Cores a run occupies, from the stored config's launcher (defaults as the config reader's).
+  const auto launcher = campaign.config.value("campaign", nlohmann::json::object()).value("launcher", nlohmann::json::object());
+  if (launcher.is_object())
+    status.cores_per_run = std::max(1, launcher.value("ranks_per_run", 1)) * std::max(1, launcher.value("threads_per_rank", 1));
+  status.measured_runs = wall_count;
+  status.measured_core_h = wall_sum * status.cores_per_run / 3600.0;
+  if (wall_count > 0 && status.budget_runs > 0)
+    status.expected_core_h = status.budget_runs * status.measured_core_h / wall_count;
   const double concurrency = std::max(1, status.totals.running);
   if (status.mean_run_wall_s) {
     for (auto& scan : status.scans)
@@ -119,6 +127,10 @@ void write_status(std::ostream& out, const CampaignStatus& status, OutputFormat 
     doc["budget_runs"] = status.budget_runs;
     doc["mean_run_wall_s"] = opt(status.mean_run_wall_s);
     doc["eta_s"] = opt(status.eta_s);
+    doc["cost"] = {{"cores_per_run", status.cores_per_run},
+                   {"measured_runs", status.measured_runs},
+                   {"measured_core_h", status.measured_core_h},
+                   {"expected_core_h", opt(status.expected_core_h)}};
     if (status.writer)
       doc["writer"] = {{"pid", status.writer->pid},
                        {"host", status.writer->host},
@@ -166,6 +178,19 @@ void write_status(std::ostream& out, const CampaignStatus& status, OutputFormat 
   row("all", "", "", status.totals, status.eta_s);
   out << "budget " << status.budget_runs << " runs; mean run wall time " << duration_text(status.mean_run_wall_s)
       << "\n";
+  char cost[256];
+  if (status.measured_runs > 0) {
+    char expected[48] = "unknown (no budget)";
+    if (status.expected_core_h) std::snprintf(expected, sizeof expected, "%.3g core-h", *status.expected_core_h);
+    std::snprintf(cost, sizeof cost,
+                  "cost: %.3g core-h measured over %d ended runs (%.3g core-h each, %d core(s) per run); "
+                  "the budget of %d runs at that rate: %s\n",
+                  status.measured_core_h, status.measured_runs, status.measured_core_h / status.measured_runs,
+                  status.cores_per_run, status.budget_runs, expected);
+    out << cost;
+  } else {
+    out << "cost: nothing measured yet (no ended run); `deflect campaign new` printed the expected cost\n";
+  }
 }
 
 }  // namespace deflect::campaign

@@ -3,6 +3,8 @@
 // measures), and the command draws the asked field at the nearest snapshot or says why not.
 #include "campaign_test_support.hpp"
 
+#include "deflect/campaign/config.hpp"
+#include "deflect/campaign/cost.hpp"
 #include "deflect/campaign/slice.hpp"
 #include "deflect/solver/output.hpp"
 #include "deflect/solver/run_estimate.hpp"
@@ -50,8 +52,16 @@ TEST_CASE("deflect show draws a tiny impact run; its snapshots are what estimate
   CHECK(snapshots.front().time_s == 0.0);
   CHECK(snapshots.back().time_s == Approx(0.002).epsilon(1e-9));
   const auto estimate = solver::estimate_run(spec, (dir.path() / "run.json").string(), dir.path().string(),
-                                             (dir.path() / "scratch").string());
+                                             (dir.path() / "scratch").string(), 20);
   CHECK(estimate.snapshots == 3);
+  // The step count from the first 20 steps' mean dt against the run's own (result.json "steps").
+  const long steps = test::read_json(run_dir / "result.json").at("steps").get<long>();
+  std::cout << "show: estimated " << estimate.steps() << " steps from the first " << estimate.benchmark_steps
+            << " (mean dt " << estimate.benchmark_dt_s << " s); the run took " << steps << "\n";
+  CHECK(estimate.benchmark_steps == 20);
+  CHECK(estimate.steps() > 0.5 * static_cast<double>(steps));
+  CHECK(estimate.steps() < 2.0 * static_cast<double>(steps));
+  CHECK(estimate.core_seconds() > 0.0);
   CHECK(solver::snapshot_count(0.0025, 0.001) == 4);  // 0, 1, 2 ms and the closing one at 2.5 ms
   CHECK(solver::snapshot_count(0.002, 0.0) == 0);
   const auto written = static_cast<double>(fs::file_size(snapshots.front().h5_path) +
@@ -124,6 +134,18 @@ TEST_CASE("campaign new prints the disk cost per run of the campaign's snapshots
   CHECK(std::stoi(line[1]) == 3);
   const int per_snapshot = std::stoi(line[2]), total = std::stoi(line[3]), particles = std::stoi(line[4]);
   CHECK(std::abs(total - 3 * per_snapshot) <= 3);  // each rounded up to whole KiB
+  // The planning table: the phases' run budget (as campaign new books it) × the measured run cost.
+  const auto config = campaign::load_campaign_config(std::string(DEFLECT_SOURCE_DIR) + "/configs/demo.json");
+  const auto plan = campaign::cost_plan(config, 3600.0);
+  std::smatch cost;
+  REQUIRE(std::regex_search(created.output, cost, std::regex(R"re(expected cost: (\d+) to (\d+) runs x ([0-9.e+-]+) core-h = )re")));
+  CHECK(std::stoi(cost[1]) == plan.runs_min);
+  CHECK(std::stoi(cost[2]) == plan.runs_max);
+  // The demo's 8 scans: 24 random runs, 3 surrogate scans of 6 to 8 runs, then 4 of 8 (it ran 80).
+  CHECK(plan.runs_min == 74);
+  CHECK(plan.runs_max == 80);
+  CHECK(std::stod(cost[3]) > 0.0);
+  CHECK(created.output.find("on the launcher's 2 cores (1 per run, 2 runs at a time)") != std::string::npos);
   // About 40 float64 values per particle (the 20 output fields, tensors as 6) and a few KiB of metadata.
   CHECK(per_snapshot * 1024 > particles * 8 * 30);
   CHECK(per_snapshot * 1024 < particles * 8 * 60 + 64 * 1024);

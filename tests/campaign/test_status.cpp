@@ -47,11 +47,19 @@ TEST_CASE("status: counts per scan, successes and ETA", "[status]") {
   // so 8 runs to go: 4 × 30 s = 120 s.
   CHECK(status.scans[1].eta_s.value() == Approx(60.0));
   CHECK(status.eta_s.value() == Approx(120.0));
+  // Cost: (30 + 50 + 40 + 0) s × 1 core over the 4 ended runs; the budget of 12 runs at that rate.
+  CHECK(status.cores_per_run == 1);
+  CHECK(status.measured_runs == 4);
+  CHECK(status.measured_core_h == Approx(120.0 / 3600));
+  CHECK(status.expected_core_h.value() == Approx(12 * 30.0 / 3600));
   std::ostringstream table, json;
   campaign::write_status(table, status, campaign::OutputFormat::table);
   campaign::write_status(json, status, campaign::OutputFormat::json);
   std::cout << table.str();
   CHECK(nlohmann::json::parse(json.str()).at("totals").at("successes") == 1);
+  CHECK(nlohmann::json::parse(json.str()).at("cost").at("measured_core_h") == Approx(120.0 / 3600));
+  CHECK_THAT(table.str(), Catch::Contains("cost: 0.0333 core-h measured over 4 ended runs") &&
+                              Catch::Contains("the budget of 12 runs at that rate: 0.1 core-h"));
   // Scans are numbered from 1, as `campaign run` numbers them in its live line and JSON events.
   const auto scans = nlohmann::json::parse(json.str()).at("scans");
   CHECK(scans.at(0).at("scan") == 1);

@@ -2,11 +2,14 @@
 #include "deflect/solver/run_estimate.hpp"
 
 #include "deflect/solver/output.hpp"
+#include "deflect/solver/parallel.hpp"
 #include "deflect/solver/run_spec.hpp"
+#include "deflect/solver/simulation.hpp"
 #include "deflect/version.hpp"
 #include "run/field_columns.hpp"
 #include "run/run_problem.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <unistd.h>
@@ -25,7 +28,7 @@ long snapshot_count(double t_end_s, double snapshot_interval_s) {
 }
 
 RunEstimate estimate_run(const nlohmann::json& document, const std::string& path, const std::string& base_dir,
-                         const std::string& scratch_dir) {
+                         const std::string& scratch_dir, int benchmark_steps) {
   const RunSpec spec = run_spec_from_json(document, path, base_dir);
   const auto problem = run::make_run_problem(spec, MPI_COMM_SELF);
   const ParticleStore particles = problem->initial_particles();
@@ -52,6 +55,17 @@ RunEstimate estimate_run(const nlohmann::json& document, const std::string& path
   std::error_code ignored;
   fs::remove(h5, ignored);
   fs::remove(xdmf, ignored);
+
+  if (benchmark_steps > 0) {
+    Simulation simulation(MPI_COMM_SELF, problem->box(), spec.numerics, problem->materials(), particles);
+    simulation.initialise();  // not timed: partition, flaws, first derivatives (once per run)
+    const auto start = std::chrono::steady_clock::now();
+    while (simulation.step_count() < benchmark_steps && simulation.time() < spec.controls.t_end_s) simulation.step();
+    estimate.benchmark_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    estimate.benchmark_steps = static_cast<int>(simulation.step_count());
+    estimate.benchmark_threads = max_threads();
+    if (estimate.benchmark_steps > 0) estimate.benchmark_dt_s = simulation.time() / static_cast<double>(estimate.benchmark_steps);
+  }
   return estimate;
 }
 

@@ -45,6 +45,12 @@ struct CampaignStatus {
   int budget_runs = 0;                   ///< sum of the phases' planned runs (0: unknown)
   std::optional<double> mean_run_wall_s; ///< over ended runs with a known wall time
   std::optional<double> eta_s;           ///< open runs plus the unplanned rest of the budget
+  /// Measured cost: wall time × cores per run (the launcher's ranks_per_run × threads_per_rank)
+  /// summed over the ended runs with a known wall time, and the budget at that rate.
+  int cores_per_run = 1;
+  int measured_runs = 0;
+  double measured_core_h = 0.0;
+  std::optional<double> expected_core_h;  ///< budget_runs × the measured core-h per run
   std::optional<db::WriterLockInfo> writer;  ///< the campaign process, if one holds the lock
   double now_unix_s = 0.0;
 };
