@@ -83,6 +83,25 @@ TEST_CASE("OBJ reader drops unreferenced vertices, triangulates polygons and ref
   REQUIRE_THROWS_WITH(read_mesh(no_facets, 1.0), Catch::Contains("no facets"));
 }
 
+TEST_CASE("OBJ reader refuses a facet of more than 255 corners and a coordinate beyond single precision",
+          "[impact][mesh]") {
+  // The parser counts a facet's corners in an unsigned char: 259 corners read as 3, and the next facet
+  // took its corners from the big one's. Here the big facet comes first, so the tetrahedron that
+  // follows would have been read as facets of the 259-gon's vertices.
+  std::string text;
+  for (int k = 0; k < 259; ++k) text += "v " + std::to_string(k) + " " + std::to_string(k * k) + " 1\n";
+  text += "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf";
+  for (int k = 1; k <= 259; ++k) text += " " + std::to_string(k);
+  text += "\nf 260 262 261\nf 260 261 263\nf 260 263 262\nf 261 262 263\n";
+  const std::string big = test::temp_file("big_facet.obj", text);
+  REQUIRE_THROWS_WITH(read_mesh(big, 1.0), Catch::StartsWith(big) && Catch::Contains("more than 255 vertices"));
+
+  const std::string huge = test::temp_file(
+      "huge_coordinate.obj", "v 0 0 0\nv 1e39 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n");
+  REQUIRE_THROWS_WITH(read_mesh(huge, 1.0), Catch::StartsWith(huge) && Catch::Contains("vertex 2") &&
+                                                Catch::Contains("not a finite number"));
+}
+
 TEST_CASE("shipped shape models: counts and volumes match SOURCES.md", "[impact][mesh]") {
   struct Expected {
     const char* file;

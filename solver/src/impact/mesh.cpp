@@ -46,6 +46,14 @@ TriangleMesh read_mesh(const std::string& path, double metres_per_unit, MeshFile
   std::size_t face = 0;
   for (const auto& shape : reader.GetShapes()) {
     const auto& indices = shape.mesh.indices;
+    // tinyobjloader stores each facet's corner count in an unsigned char: a facet of 256 or more
+    // corners gets a wrapped count, and every later facet would then read the wrong corners.
+    std::size_t counted = 0;
+    for (const unsigned char corners : shape.mesh.num_face_vertices) counted += corners;
+    if (counted != indices.size()) {
+      throw MeshError(path + ": a facet has more than 255 vertices (the most the OBJ reader takes); "
+                      "split it into smaller facets");
+    }
     std::size_t offset = 0;
     for (const unsigned char corners : shape.mesh.num_face_vertices) {
       if (corners < 3) throw MeshError(path + ": facet " + std::to_string(face + 1) + " has fewer than 3 vertices");
@@ -63,6 +71,11 @@ TriangleMesh read_mesh(const std::string& path, double metres_per_unit, MeshFile
   for (const std::uint32_t v : used) {
     mesh.vertices.emplace_back(metres_per_unit * coordinates[3 * v], metres_per_unit * coordinates[3 * v + 1],
                                metres_per_unit * coordinates[3 * v + 2]);
+    // The reader keeps single-precision coordinates: 1e39 becomes infinity, which no later check sees.
+    if (!mesh.vertices.back().allFinite()) {
+      throw MeshError(path + ": vertex " + std::to_string(v + 1) + " has a coordinate that is not a finite number (" +
+                      "above 3.4e38, the single-precision limit, or not a number)");
+    }
   }
   file_info.unreferenced_vertices = n_file_vertices - used.size();
   file_info.triangles = mesh.triangles.size();
