@@ -258,6 +258,7 @@ bool CampaignRunner::submit(const db::RunRecord& run, bool count_as_retry) {
   request.ranks = config_.launcher.ranks_per_run;
   request.run_key = campaign_.name + "-r" + std::to_string(run.id) + "-a" + std::to_string(attempt);
   if (!launcher_->can_submit(request.ranks)) return false;
+  store_.check_file_in_place();  // not a run folder at the old path of a database that moved away
   fs::create_directories(dir);
   if (!fs::exists(dir / "run.json")) {
     std::vector<double> parameters;
@@ -374,6 +375,9 @@ CampaignSummary CampaignRunner::run() {
   long passes = 0;
   while (true) {
     if (options_.should_stop && options_.should_stop()) break;
+    // A database whose folder was moved or removed stops the campaign here, before run folders are
+    // made at the old path beside it (StorageError, exit 1; `campaign run` resumes once it is back).
+    store_.check_file_in_place();
     if (std::chrono::steady_clock::now() - last_heartbeat_ > std::chrono::seconds(5)) {
       store_.heartbeat();
       last_heartbeat_ = std::chrono::steady_clock::now();

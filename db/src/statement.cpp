@@ -4,12 +4,48 @@
 
 namespace deflect::db::detail {
 
-void throw_sqlite(sqlite3* db, int code, std::string_view what) {
-  std::string message = std::string(what) + ": " + (db ? sqlite3_errmsg(db) : sqlite3_errstr(code)) + " (SQLite code " +
-                        std::to_string(code) + ")";
+namespace {
+
+// What a user can do about a failure of the file system under the database; empty for other codes.
+std::string storage_hint(int code) {
+  if (code == SQLITE_READONLY_DBMOVED)
+    return "the database file was moved or deleted while it was open: put it back and run the command again";
+  // SQLite says SQLITE_FULL only for ENOSPC; a write past a quota or file size limit is "disk I/O
+  // error" (SQLITE_IOERR_WRITE), and the errno is gone by the time the error comes back.
+  if (code == SQLITE_IOERR_WRITE)
+    return "a write failed: is the disk full, or over a quota or file size limit? Free space and run the "
+           "command again";
+  switch (code & 0xff) {
+    case SQLITE_FULL:
+      return "is the disk full, or over a quota or file size limit? Free space and run the command again";
+    case SQLITE_IOERR:
+      return "the disk or file system failed (a removed drive, a lost network mount?); run the command again "
+             "once it is back";
+    case SQLITE_CANTOPEN:
+      return "a file beside the database cannot be opened (is its folder gone?); run the command again once it is "
+             "back";
+    default:
+      return "";
+  }
+}
+
+// A storage failure names the database file (SQLite's own messages never do) and what to do.
+[[noreturn]] void throw_classified(sqlite3* db, int code, const std::string& message) {
+  if (const std::string hint = storage_hint(code); !hint.empty()) {
+    const char* file = db ? sqlite3_db_filename(db, "main") : nullptr;
+    throw StorageError(file ? file : "", message + " (" + hint + ")");
+  }
   if ((code & 0xff) == SQLITE_CONSTRAINT) throw ContractError(message);
   if (code == SQLITE_NOTADB) throw NotADeflectDbError(message);
   throw DbError(message);
+}
+
+}  // namespace
+
+void throw_sqlite(sqlite3* db, int code, std::string_view what) {
+  throw_classified(db, code,
+                   std::string(what) + ": " + (db ? sqlite3_errmsg(db) : sqlite3_errstr(code)) + " (SQLite code " +
+                       std::to_string(code) + ")");
 }
 
 void exec(sqlite3* db, const std::string& sql) {
@@ -18,10 +54,7 @@ void exec(sqlite3* db, const std::string& sql) {
   if (code != SQLITE_OK) {
     std::string message = error ? error : sqlite3_errstr(code);
     sqlite3_free(error);
-    std::string what = "SQL failed: " + sql.substr(0, 120) + ": " + message;
-    if ((code & 0xff) == SQLITE_CONSTRAINT) throw ContractError(what);
-    if (code == SQLITE_NOTADB) throw NotADeflectDbError(what);
-    throw DbError(what);
+    throw_classified(db, code, "SQL failed: " + sql.substr(0, 120) + ": " + message);
   }
 }
 

@@ -6,7 +6,12 @@
 #include "detail/statement.hpp"
 #include "detail/store_impl.hpp"
 
+#include <signal.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -16,6 +21,22 @@ namespace detail {
 double now_unix_s() {
   using namespace std::chrono;
   return duration<double>(system_clock::now().time_since_epoch()).count();
+}
+
+std::optional<FileIdentity> file_identity(const std::string& path) {
+  struct stat info {};
+  if (::stat(path.c_str(), &info) != 0) return std::nullopt;
+  return FileIdentity{static_cast<std::uint64_t>(info.st_dev), static_cast<std::uint64_t>(info.st_ino)};
+}
+
+void fault_point_before_commit() {
+  static const long wanted = [] {
+    const char* value = std::getenv("DEFLECT_DB_FAULT");
+    const std::string spec = value ? value : "";
+    return spec.rfind("commit:", 0) == 0 ? std::strtol(spec.c_str() + 7, nullptr, 10) : 0L;
+  }();
+  static long commits = 0;
+  if (wanted > 0 && ++commits == wanted) ::kill(::getpid(), SIGKILL);
 }
 }  // namespace detail
 
@@ -139,14 +160,29 @@ Store Store::open(const std::string& path, const OpenOptions& options) {
         store.impl_->db = nullptr;
         for (const char* suffix : {"", "-wal", "-shm", "-journal"}) std::filesystem::remove(path + suffix, ec);
       }
-      const std::string why = e.what();
-      const bool disk = why.find("disk") != std::string::npos;
-      throw DbError(path + ": " + (empty ? "cannot create the database: " : "cannot migrate the database: ") + why +
-                    (disk ? " (is the disk full, or over a quota or file size limit?)" : ""));
+      const char* doing = empty ? "cannot create the database: " : "cannot migrate the database: ";
+      if (const auto* storage = dynamic_cast<const StorageError*>(&e)) throw StorageError(path, doing + storage->cause());
+      throw DbError(path + ": " + doing + e.what());
     }
   }
+  store.impl_->identity = detail::file_identity(path);
   if (!options.read_only && options.writer_lock) store.acquire_writer_lock(options.stale_lock_after_s);
   return store;
+}
+
+void Store::check_file_in_place() const {
+  if (impl_->memory || impl_->read_only) return;
+  // SQLite keeps writing to the open file wherever it went (a renamed folder, an unlinked file), while
+  // everything deflect writes beside it (run folders) goes by path: the two would part ways.
+  const auto now = detail::file_identity(impl_->path);
+  if (!now || (impl_->identity && *now != *impl_->identity)) {
+    throw StorageError(impl_->path,
+                       std::string(now ? "is now another file than the one opened"
+                                       : "is no longer there (the file, or a folder above it, was moved or deleted, "
+                                         "or its disk went away)") +
+                           " while deflect had it open; nothing more was written to it. Put it back and run the "
+                           "command again");
+  }
 }
 
 Store Store::open_memory() { return open(":memory:"); }
@@ -190,9 +226,10 @@ std::string Store::deflect_version_created() const {
 
 Store::Transaction::Transaction(Store& store) : store_(&store), depth_(store.impl_->transaction_depth) {
   auto* db = store.impl_->db;
-  if (depth_ == 0)
+  if (depth_ == 0) {
+    store.check_file_in_place();  // a stat() per write transaction; none of these is in a hot loop
     detail::exec(db, store.impl_->read_only ? "BEGIN" : "BEGIN IMMEDIATE");
-  else
+  } else
     detail::exec(db, "SAVEPOINT deflect_" + std::to_string(depth_));
   ++store.impl_->transaction_depth;
 }
@@ -205,9 +242,10 @@ Store::Transaction::Transaction(Transaction&& other) noexcept
 void Store::Transaction::commit() {
   if (done_) throw ContractError("transaction committed twice");
   auto* db = store_->impl_->db;
-  if (depth_ == 0)
+  if (depth_ == 0) {
+    if (!store_->impl_->read_only) detail::fault_point_before_commit();
     detail::exec(db, "COMMIT");
-  else
+  } else
     detail::exec(db, "RELEASE deflect_" + std::to_string(depth_));
   done_ = true;
   --store_->impl_->transaction_depth;

@@ -50,6 +50,20 @@ class DuplicateRunError : public ContractError {
   std::int64_t existing_run_id;
 };
 
+/// The file system failed under the database: the disk is full (or a quota or file size limit was
+/// hit), an I/O error, or the file is no longer where it was opened. what() names the file, the SQL
+/// that failed and the cause; cause() is the part after the file name. Nothing of the failed
+/// transaction was kept, so the command can simply be run again once the fault is gone.
+class StorageError : public DbError {
+ public:
+  StorageError(const std::string& file, const std::string& cause)
+      : DbError(file.empty() ? cause : file + ": " + cause), cause_(cause) {}
+  [[nodiscard]] const std::string& cause() const { return cause_; }
+
+ private:
+  std::string cause_;
+};
+
 /// Something is missing: no campaign, run or scan with that id or name.
 class NotFoundError : public DbError {
  public:

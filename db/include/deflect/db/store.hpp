@@ -150,6 +150,11 @@ class Store {
   /// Refreshes the heartbeat; the campaign loop calls it at least every stale_after_s / 3.
   /// Throws LockedError when another process has taken the lock over meanwhile.
   void heartbeat();
+  /// Throws StorageError when the database file is no longer at path() (moved, deleted, its folder
+  /// renamed or its disk gone since it was opened), before anything else is written beside it. Every
+  /// write transaction checks this first; the campaign loop also checks it at each pass, before it
+  /// makes run folders next to the database. No-op for in-memory and read-only stores.
+  void check_file_in_place() const;
   void release_writer_lock();
   [[nodiscard]] bool holds_writer_lock() const;
   [[nodiscard]] std::optional<WriterLockInfo> writer_lock() const;
