@@ -4,7 +4,8 @@
 # Targets: json_reader history_csv mesh run_spec campaign_config query_filter (tests/fuzz/<target>_fuzz.cpp).
 # Each target starts from its committed corpus (tests/fuzz/corpus/<target>, replayed by CTest in the
 # normal build) and grows a working copy under build-fuzz/; UPDATE_CORPUS=1 merges what it found
-# (minimised) back into the committed corpus. A crash leaves its input in build-fuzz/ and exits non-zero.
+# (minimised) back into the committed corpus; BUILD_ONLY=1 builds the targets without running them. A
+# crash leaves its input in build-fuzz/ and exits non-zero.
 # Each target is linked from the explicit source list below; objects are kept in build-fuzz/obj and
 # rebuilt when their source, or any header of the project, is newer.
 set -euo pipefail
@@ -21,8 +22,11 @@ flags=(-std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recov
 run_spec="solver/src/run/run_spec.cpp solver/src/json_file.cpp solver/src/config.cpp solver/src/numerics.cpp
   solver/src/kernel.cpp solver/src/parallel.cpp solver/src/eos.cpp $(echo solver/src/materials/*.cpp)"
 # The campaign-config reader and the template check of `campaign new` (which runs the run-spec reader).
+# (launcher.cpp makes every kind of launcher; tests/fuzz/unreached_stubs.cpp stands in for the
+# in-process one, which would bring the whole solver, and for the commands registered beside `query`.)
 campaign_config="$run_spec campaign/src/config.cpp campaign/src/template_check.cpp campaign/src/launcher.cpp
-  campaign/src/launch_slurm.cpp $(echo sampling/src/*.cpp)"
+  campaign/src/launch_slurm.cpp campaign/src/launch_slurm_process.cpp campaign/src/launch_local.cpp
+  campaign/src/launcher_process.cpp $(echo sampling/src/*.cpp) tests/fuzz/unreached_stubs.cpp"
 # The query filters: the command's option parser, to_query_options, run_query over the store (SQLite).
 query_filter="$campaign_config campaign/src/query.cpp campaign/src/query_cli.cpp campaign/src/query_format.cpp
   campaign/src/rerun.cpp campaign/src/campaign_faults.cpp $(echo db/src/*.cpp)"
@@ -57,6 +61,7 @@ for target in "${targets[@]}"; do
   done
   # shellcheck disable=SC2086
   "$CXX" "${flags[@]}" "${objects[@]}" ${libraries[$target]:-} -o "$binary"
+  [ "${BUILD_ONLY:-0}" = 1 ] && continue
   work=build-fuzz/corpus-$target
   mkdir -p "$work"
   cp -n tests/fuzz/corpus/$target/* "$work"/ 2>/dev/null || true
