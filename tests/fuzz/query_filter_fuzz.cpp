@@ -110,11 +110,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!fair && !refused) fail("a range on a column outside the numeric ones was accepted", r.column);
   }
   if (refused) return 0;
-  for (const auto& row : result.rows)
+  for (const auto& row : result.rows) {
+    const auto columns = row.columns(result.campaign.axis_names);
     for (const auto& r : options.ranges) {
-      const auto& v = row.columns(result.campaign.axis_names).at(r.column);
+      const auto& v = columns.at(r.column);
       if (!v.is_number() || !r.range.contains(v.get<double>())) fail("a row outside its range was kept", r.column);
     }
+  }
   try {
     for (const auto format : {campaign::OutputFormat::table, campaign::OutputFormat::csv, campaign::OutputFormat::json})
       for (const bool ranges_only : {false, true}) {

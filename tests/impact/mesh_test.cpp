@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include <iostream>
+#include <sstream>
 
 #include <cmath>
 #include <numbers>
@@ -88,12 +89,12 @@ TEST_CASE("OBJ reader refuses a facet of more than 255 corners and a coordinate 
   // The parser counts a facet's corners in an unsigned char: 259 corners read as 3, and the next facet
   // took its corners from the big one's. Here the big facet comes first, so the tetrahedron that
   // follows would have been read as facets of the 259-gon's vertices.
-  std::string text;
-  for (int k = 0; k < 259; ++k) text += "v " + std::to_string(k) + " " + std::to_string(k * k) + " 1\n";
-  text += "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf";
-  for (int k = 1; k <= 259; ++k) text += " " + std::to_string(k);
-  text += "\nf 260 262 261\nf 260 261 263\nf 260 263 262\nf 261 262 263\n";
-  const std::string big = test::temp_file("big_facet.obj", text);
+  std::ostringstream text;
+  for (int k = 0; k < 259; ++k) text << "v " << k << " " << k * k << " 1\n";
+  text << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf";
+  for (int k = 1; k <= 259; ++k) text << " " << k;
+  text << "\nf 260 262 261\nf 260 261 263\nf 260 263 262\nf 261 262 263\n";
+  const std::string big = test::temp_file("big_facet.obj", text.str());
   REQUIRE_THROWS_WITH(read_mesh(big, 1.0), Catch::StartsWith(big) && Catch::Contains("more than 255 vertices"));
 
   const std::string huge = test::temp_file(
