@@ -6,7 +6,8 @@
 // would have misjudged (successes and undecided runs stopped). Reading a run to its end is what
 // makes the misclassification count exact.
 //
-//   build/bench/bench_early_stop DB.sqlite [DB2.sqlite ...]
+//   build/bench/bench_early_stop DB.sqlite [DB2.sqlite ...]   (BENCH_WIDENINGS=1: also widenings 0, 0.25, 1;
+//                                                             BENCH_VERBOSE=1: the last scan's band)
 #include "deflect/campaign/config.hpp"
 #include "deflect/campaign/monitor.hpp"
 #include "deflect/campaign/outcome.hpp"
@@ -123,15 +124,14 @@ int main(int argc, char** argv) {
                 config.early_stop.calibration_widening);
     config.early_stop.calibrated = true;
     const auto calibrated = replay(store, record, config);
-    calibrated.print("calibrated (" + config.early_stop.calibration_scale + "):");
+    calibrated.print("calibrated (config's widening):");
     calibrated_total.add(calibrated);
-    for (const double widening : {0.0, 0.25, 1.0}) {
-      auto variant = config;
-      variant.early_stop.calibration_widening = widening;
-      for (const char* scale : {"ratio", "sigma"}) {
-        variant.early_stop.calibration_scale = scale;
+    if (std::getenv("BENCH_WIDENINGS")) {
+      for (const double widening : {0.0, 0.25, 1.0}) {
+        auto variant = config;
+        variant.early_stop.calibration_widening = widening;
         char label[64];
-        std::snprintf(label, sizeof label, "  %s, widening %.2f:", scale, widening);
+        std::snprintf(label, sizeof label, "  calibrated, widening %.2f:", widening);
         replay(store, record, variant).print(label);
       }
     }

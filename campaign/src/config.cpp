@@ -124,7 +124,6 @@ EarlyStopConfig read_early_stop(ConfigSection section) {
   e.calibrated = section.boolean("calibrated", true);
   e.calibration_min_runs = static_cast<int>(section.integer("calibration_min_runs", 8, 2, 1'000'000));
   e.calibration_widening = section.number("calibration_widening", 0.5, 0.0, 100.0);
-  e.calibration_scale = section.choice("calibration_scale", "ratio", {"ratio", "sigma"});
   section.finish();
   return e;
 }

@@ -105,8 +105,7 @@ std::vector<PrefixRatio> prefix_ratios(const RunHistory& history, std::optional<
     const std::span<const double> t(history.time_s.data(), rows), y(history.delta_v_m_s.data(), rows);
     const auto fit = extrapolate::fit_history(t, y);
     if (!fit.trustworthy || !std::isfinite(fit.asymptote) || fit.asymptote == 0.0) continue;
-    if (!std::isfinite(fit.asymptote_stderr) || !(fit.asymptote_stderr > 0)) continue;
-    out.push_back({rows, *final_delta_v_inf / fit.asymptote, (*final_delta_v_inf - fit.asymptote) / fit.asymptote_stderr});
+    out.push_back({rows, *final_delta_v_inf / fit.asymptote});
   }
   return out;
 }
@@ -118,24 +117,17 @@ const PrefixCalibration::Band* PrefixCalibration::band(std::size_t rows, int min
 
 PrefixCalibration calibrate_prefixes(const std::vector<std::vector<PrefixRatio>>& runs, const EarlyStopConfig& rule) {
   PrefixCalibration calibration;
-  std::map<std::size_t, std::vector<double>> ratios, zs;
+  std::map<std::size_t, std::vector<double>> ratios;
   for (const auto& run : runs) {
     if (run.empty()) continue;
     ++calibration.runs;
-    for (const auto& r : run) {
-      ratios[r.rows].push_back(r.ratio);
-      zs[r.rows].push_back(r.z);
-    }
+    for (const auto& r : run) ratios[r.rows].push_back(r.ratio);
   }
-  const auto widened = [&](const std::vector<double>& values) {
+  for (const auto& [rows, values] : ratios) {
     const auto [low, high] = std::minmax_element(values.begin(), values.end());
     const double width = *high - *low;
-    return std::pair{*low - rule.calibration_widening * width, *high + rule.calibration_widening * width};
-  };
-  for (const auto& [rows, values] : ratios) {
-    const auto [low, high] = widened(values);
-    const auto [z_low, z_high] = widened(zs.at(rows));
-    calibration.by_rows[rows] = {low, high, z_low, z_high, static_cast<int>(values.size())};
+    calibration.by_rows[rows] = {*low - rule.calibration_widening * width, *high + rule.calibration_widening * width,
+                                 static_cast<int>(values.size())};
   }
   return calibration;
 }
@@ -157,11 +149,7 @@ std::optional<EarlyStopVerdict> evaluate_early_stop(const RunHistory& history, c
     const auto fit = extrapolate::fit_history(t, y);
     if (!fit.trustworthy || !std::isfinite(fit.asymptote) || !std::isfinite(fit.asymptote_stderr)) continue;
     double low = 0.0, high = 0.0;
-    if (band && rule.calibration_scale == "sigma") {
-      // ... or within a + σ·[z_low, z_high], σ the prefix fit's own standard error.
-      low = fit.asymptote + fit.asymptote_stderr * band->z_low;
-      high = fit.asymptote + fit.asymptote_stderr * band->z_high;
-    } else if (band) {
+    if (band) {
       // The campaign's finished runs went from a prefix ΔV∞ a to a final ΔV∞ within a·[low, high].
       low = std::min(fit.asymptote * band->low, fit.asymptote * band->high);
       high = std::max(fit.asymptote * band->low, fit.asymptote * band->high);
@@ -181,7 +169,7 @@ std::optional<EarlyStopVerdict> evaluate_early_stop(const RunHistory& history, c
     // wherever ΔV(t) still grows), with a standard error of a quarter of the band.
     verdict.delta_v_inf_m_s = band ? 0.5 * (low + high) : fit.asymptote;
     verdict.delta_v_inf_stderr_m_s = band ? 0.25 * (high - low) : fit.asymptote_stderr;
-    verdict.fit = extrapolate::to_json(fit);
+    verdict.fit = fit;
     return verdict;
   }
   return std::nullopt;

@@ -5,6 +5,7 @@
 // to max_attempts, and live jobs are adopted and watched again.
 #include "deflect/campaign/campaign_faults.hpp"
 #include "deflect/campaign/campaign_runner.hpp"
+#include "deflect/campaign/translate.hpp"
 
 #include "deflect/db/errors.hpp"
 #include "deflect/extrapolate/history_fit.hpp"
@@ -30,7 +31,7 @@ std::optional<db::FitRecord> fit_quantity(const std::vector<double>& t, const st
                                           const std::string& quantity) {
   if (rows < 4 || y.size() < rows) return std::nullopt;
   const auto fit = extrapolate::fit_history(std::span<const double>(t.data(), rows), std::span<const double>(y.data(), rows));
-  return db::fit_from_json(extrapolate::to_json(fit), quantity);
+  return fit_record(fit, quantity);
 }
 
 }  // namespace
@@ -180,7 +181,7 @@ void CampaignRunner::ingest(const db::RunRecord& run, const nlohmann::json& resu
   db::RunOutcome outcome;
   db::MetricsRecord metrics;
   try {
-    metrics = db::metrics_from_result_json(result);
+    metrics = metrics_from_result_json(result);
   } catch (const std::exception& e) {
     store_.mark_failed(run.id, std::string("unreadable metrics in result.json: ") + e.what());
     return;
@@ -200,7 +201,7 @@ void CampaignRunner::ingest(const db::RunRecord& run, const nlohmann::json& resu
     outcome.reason = verdict->describe(config_) + "; simulated " + number_text(simulated) + " s of " +
                      number_text(t_end_s()) + " s, saving " + number_text(saved) + " s" +
                      (status == "finished" ? " (the run had ended before the stop took effect)" : "");
-    outcome.fits.push_back(db::fit_from_json(verdict->fit, "delta_v"));
+    outcome.fits.push_back(fit_record(verdict->fit, "delta_v"));
     if (auto beta = fit_quantity(history->time_s, history->beta, verdict->decision_rows, "beta")) {
       outcome.fits.push_back(*beta);
       metrics.beta_inf = beta->asymptote;

@@ -1,5 +1,6 @@
 // `deflect report`: the data it draws is the database's, fits are the extrapolation library's, and the
 // page opens in headless Chromium with every plot drawn and no script error.
+#include "deflect/campaign/translate.hpp"
 #include "deflect/campaign/launch_slurm.hpp"  // detail::run_command
 #include "deflect/campaign/report.hpp"
 #include "deflect/campaign/slice.hpp"
@@ -118,7 +119,7 @@ FilledDb fill_database(const fs::path& dir) {
       outcome.history.push_back(s);
     }
     const auto fit = extrapolate::fit_history(t, dv);
-    auto fit_record = db::fit_from_json(extrapolate::to_json(fit), "delta_v");
+    auto fit_record = campaign::fit_record(fit, "delta_v");
     db::MetricsRecord m;
     m.status = k == 9 ? "stopped" : "finished";
     m.delta_v_m_s = dv.back();

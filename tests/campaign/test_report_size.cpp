@@ -3,6 +3,7 @@
 // 12-run and an 80-run campaign; and that the rounding and thinning change nothing a figure can show.
 #include "campaign_test_support.hpp"
 
+#include "deflect/campaign/translate.hpp"
 #include "deflect/campaign/report.hpp"
 #include "deflect/db/store.hpp"
 #include "deflect/extrapolate/history_fit.hpp"
@@ -67,7 +68,7 @@ db::Store fill(const TempDir& dir, const std::string& name, int n, int rows) {
     m.delta_v_m_s = dv.back();
     m.simulated_time_s = t.back();
     outcome.metrics = m;
-    outcome.fits.push_back(db::fit_from_json(extrapolate::to_json(fit), "delta_v"));
+    outcome.fits.push_back(campaign::fit_record(fit, "delta_v"));
     store.finish_run(id, outcome);
   }
   return store;

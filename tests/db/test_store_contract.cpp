@@ -174,13 +174,23 @@ TEST_CASE("store contract: outputs round trip and finished runs are immutable", 
 
   RunOutcome outcome;
   outcome.state = RunState::finished;
-  outcome.metrics = metrics_from_result_json(nlohmann::json::parse(R"({
-      "status": "finished", "reason": "t_end reached",
-      "metrics": {"delta_v_m_s": -0.0195, "beta": 2.9, "asteroid_mass_kg": 5.9e8,
-                  "initial_asteroid_mass_kg": 6.0e8, "ejecta_mass_kg": 1.2e5, "damaged_mass_fraction": 0.12,
-                  "crater_width_x_m": 10.5, "crater_width_y_m": 9.5, "crater_depth_m": null,
-                  "simulated_time_s": 0.5},
-      "wall_time_s": 33.0, "particles": 20000, "ranks": 2, "steps": 900, "deflect_version": "0.1.0"})"));
+  // What campaign::metrics_from_result_json makes of a result.json (tests/campaign/test_translate.cpp).
+  MetricsRecord metrics;
+  metrics.status = "finished";
+  metrics.delta_v_m_s = -0.0195;
+  metrics.beta = 2.9;
+  metrics.asteroid_mass_kg = 5.9e8;
+  metrics.initial_asteroid_mass_kg = 6.0e8;
+  metrics.ejecta_mass_kg = 1.2e5;
+  metrics.damaged_mass_fraction = 0.12;
+  metrics.crater_width_x_m = 10.5;
+  metrics.crater_width_y_m = 9.5;
+  metrics.simulated_time_s = 0.5;
+  metrics.particles = 20000;
+  metrics.ranks = 2;
+  metrics.steps = 900;
+  metrics.result = {{"status", "finished"}, {"wall_time_s", 33.0}, {"particles", 20000}, {"deflect_version", "0.1.0"}};
+  outcome.metrics = metrics;
   outcome.metrics->at_times = {{0.1, -0.018, 2.7, 5.95e8}, {0.5, -0.0195, 2.9, 5.9e8}};
   for (int k = 0; k < 50; ++k) {
     HistorySample h;

@@ -154,9 +154,11 @@ std::optional<std::string> first_non_finite_metric(const nlohmann::json& metrics
   return std::nullopt;
 }
 
-// One reduction, so every rank takes the same decision.
-bool stop_requested_anywhere(const Domain& domain, const SolveRequest& request) {
-  const bool here = request.should_stop && request.should_stop();
+// A SIGTERM/SIGINT that arrived during start-up or set-up, agreed by one reduction. It reads the
+// signal flag, not should_stop: a caller's should_stop is polled once per step, and callers (tests,
+// the in-process launcher) may count those polls.
+bool stop_signalled_anywhere(const Domain& domain, const SolveRequest& request) {
+  const bool here = request.should_stop && stop_signal_received();
   return domain.sum(here ? 1.0 : 0.0) > 0.0;
 }
 
@@ -320,7 +322,7 @@ SolveResult solve(const SolveRequest& request, MPI_Comm comm) {
     }
     // A stop requested during set-up (spec, particles, neighbours) is honoured before the first step,
     // with a checkpoint of the initial state, as the contract promises for any SIGTERM.
-    if (stop_requested_anywhere(simulation.domain(), request)) throw StopRequested{};
+    if (stop_signalled_anywhere(simulation.domain(), request)) throw StopRequested{};
     auto last_checkpoint_wall = Clock::now();
     simulation.advance_to(controls.t_end_s, [&](const Simulation& s) {
       if (due(s.time(), loop.history_next_index, controls.history_interval_s)) write_history_row();

@@ -54,7 +54,6 @@ struct EarlyStopConfig {
   bool calibrated = true;
   int calibration_min_runs = 8;         // [1] finished runs a prefix length needs before it is trusted
   double calibration_widening = 0.5;    // [1] the ratio band is widened by this × its width on each side
-  std::string calibration_scale = "ratio";  // "ratio": final/prefix ΔV∞; "sigma": (final − prefix)/σ_prefix
 };
 
 struct CampaignConfig {

@@ -9,6 +9,7 @@
 // same ΔV∞ for stopped runs, as one that was not.
 #include "deflect/campaign/config.hpp"
 #include "deflect/db/records.hpp"
+#include "deflect/extrapolate/history_fit.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -41,7 +42,6 @@ struct RunHistory {
 struct PrefixRatio {
   std::size_t rows = 0;
   double ratio = 0.0;
-  double z = 0.0;  // (final ΔV∞ − prefix ΔV∞) / σ of the prefix fit: the miss in the prefix's own units
 };
 /// The ratios of one finished run on the rule's prefix grid (k·check_every_rows ≥ min_rows rows);
 /// empty when its own ΔV∞ is not trustworthy (`final_delta_v_inf` empty).
@@ -52,8 +52,7 @@ struct PrefixRatio {
 /// that set: the runs the run's scan learned from).
 struct PrefixCalibration {
   struct Band {
-    double low = 0.0, high = 0.0;      // widened min and max of the ratios
-    double z_low = 0.0, z_high = 0.0;  // widened min and max of z
+    double low = 0.0, high = 0.0;  // widened min and max of the ratios
     int runs = 0;
   };
   std::map<std::size_t, Band> by_rows;
@@ -71,7 +70,7 @@ struct EarlyStopVerdict {
   bool calibrated = false;           // decided by the calibrated band (else by the prefix's own ±margin·σ)
   double forecast_low_m_s = 0.0, forecast_high_m_s = 0.0;  // the interval that missed the window
   double prefix_delta_v_inf_m_s = 0.0;  // the prefix fit's own ΔV∞
-  nlohmann::json fit;                // extrapolate::to_json of the deciding fit
+  extrapolate::HistoryFit fit;       // the deciding prefix fit
   [[nodiscard]] std::string describe(const CampaignConfig& config) const;
 };
 

@@ -163,14 +163,6 @@ struct MetricsRecord {
   nlohmann::json result = nlohmann::json::object();  ///< the whole result.json, verbatim
 };
 
-/// Reads the metrics of a result.json (run contract) into a MetricsRecord (run_id 0, no ∞ values).
-/// Throws DbError naming the key when a present metric is neither a number nor null.
-[[nodiscard]] MetricsRecord metrics_from_result_json(const nlohmann::json& result);
 
-/// Reads deflect::extrapolate::to_json(fit) into a FitRecord (run_id 0). That JSON carries
-/// standard errors but no covariance, so `covariance` is left empty: a caller holding the
-/// HistoryFit itself should copy ModelFit::covariance in. Throws DbError when the JSON is not of
-/// that shape.
-[[nodiscard]] FitRecord fit_from_json(const nlohmann::json& fit, std::string quantity);
 
 }  // namespace deflect::db
