@@ -15,7 +15,7 @@ shift || true
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(json_reader history_csv mesh run_spec campaign_config query_filter)
 CXX=${CXX:-clang++-14}
-includes=(-Ibuild-fuzz/generated -Isolver/include -Isolver/src -Isampling/include -Icampaign/include -Idb/include -Idb/src
+includes=(-Ibuild-fuzz/generated -Isolver/include -Isolver/src -Isampling/include -Icampaign/include -Icampaign/src -Idb/include -Idb/src
           -I/usr/include/eigen3 $(mpicxx --showme:compile) -DOMPI_SKIP_MPICXX=1)
 flags=(-std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined "${includes[@]}")
 # The run-spec reader with every material reader it calls (EOS, strength, damage, porosity).
@@ -24,12 +24,12 @@ run_spec="solver/src/run/run_spec.cpp solver/src/json_file.cpp solver/src/config
 # The campaign-config reader and the template check of `campaign new` (which runs the run-spec reader).
 # (launcher.cpp makes every kind of launcher; tests/fuzz/unreached_stubs.cpp stands in for the
 # in-process one, which would bring the whole solver, and for the commands registered beside `query`.)
-campaign_config="$run_spec campaign/src/config.cpp campaign/src/template_check.cpp campaign/src/launcher.cpp
-  campaign/src/launch_slurm.cpp campaign/src/launch_slurm_process.cpp campaign/src/launch_local.cpp
-  campaign/src/launcher_process.cpp $(echo sampling/src/*.cpp) tests/fuzz/unreached_stubs.cpp"
+campaign_config="$run_spec campaign/src/scan/config.cpp campaign/src/scan/template_check.cpp campaign/src/launch/launcher.cpp
+  campaign/src/launch/launch_slurm.cpp campaign/src/launch/launch_slurm_process.cpp campaign/src/launch/launch_local.cpp
+  campaign/src/launch/launcher_process.cpp $(echo sampling/src/*.cpp) tests/fuzz/unreached_stubs.cpp"
 # The query filters: the command's option parser, to_query_options, run_query over the store (SQLite).
-query_filter="$campaign_config campaign/src/query.cpp campaign/src/query_cli.cpp campaign/src/query_format.cpp
-  campaign/src/rerun.cpp campaign/src/campaign_faults.cpp $(echo db/src/*.cpp)"
+query_filter="$campaign_config campaign/src/query/query.cpp campaign/src/query/query_cli.cpp campaign/src/query/query_format.cpp
+  campaign/src/rerun/rerun.cpp campaign/src/scan/campaign_faults.cpp $(echo db/src/*.cpp)"
 declare -A sources=(
   [json_reader]="solver/src/json_file.cpp solver/src/config.cpp"
   [history_csv]="solver/src/output/history_csv.cpp"

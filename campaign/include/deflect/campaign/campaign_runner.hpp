@@ -1,8 +1,8 @@
 #pragma once
 // The state machine behind run_campaign (campaign.hpp). One object per `deflect campaign run`:
-// the loop, planning and submission live in campaign/src/campaign.cpp; polling, monitoring,
+// the loop, planning and submission live in campaign/src/scan/campaign.cpp; polling, monitoring,
 // ingestion and the handling of lost runs (the reconciliation a resume starts with) in
-// campaign/src/reconcile.cpp.
+// campaign/src/scan/reconcile.cpp.
 #include "deflect/campaign/campaign.hpp"
 #include "deflect/campaign/campaign_progress.hpp"
 #include "deflect/campaign/monitor.hpp"

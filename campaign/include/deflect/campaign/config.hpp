@@ -31,6 +31,10 @@ struct PhaseConfig {
   int batch_max = 16;
   int candidates = 10'000;         // candidates the surrogate must predict inside the window
   int max_candidate_draws = 1'000'000;
+  // "spread": best-candidate picks among the candidates (the search); "edges": per axis the
+  // candidates with the smallest and the largest value (2 × axes runs, fewer where they coincide),
+  // so the range a campaign reports is one its runs tested (docs/campaign.md "Confirming the edges").
+  std::string picks = "spread";
   nlohmann::json source = nlohmann::json::object();  // the phase's config section as written
 };
 

@@ -32,6 +32,9 @@ struct TruthCheck {
   double successful_min = 0.0;
   double successful_max = 0.0;
   bool inside = false;
+  // The verdicts (outcome.hpp) of the runs that tested the surrogate's predicted edges of this axis
+  // (phases with "picks": "edges"): "success" confirms the edge; empty when no edge run exists.
+  std::string min_edge, max_edge;
 };
 
 struct DemoSummary {

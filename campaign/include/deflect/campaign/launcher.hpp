@@ -4,7 +4,7 @@
 // within a core budget (each `deflect solve`, optionally under `mpirun -np k`), and Slurm
 // (one batch job per run; implemented in its own file against this interface).
 //
-// How the scan loop uses a launcher (campaign/src/campaign*.cpp):
+// How the scan loop uses a launcher (campaign/src/scan/campaign.cpp, reconcile.cpp):
 //  1. For a run in state `planned` it writes <run_dir>/run.json, then, while
 //     `can_submit(request.ranks)` is true, asks `find_unrecorded(request)` (a job started by a
 //     campaign process that died before recording it) and otherwise calls `submit(request)`; the
@@ -142,7 +142,7 @@ using InProcessSolve = std::function<int(const JobRequest& request, const std::f
 
 std::unique_ptr<Launcher> make_inprocess_launcher(int max_parallel_runs, InProcessSolve solve = {});
 std::unique_ptr<Launcher> make_local_launcher(const LauncherConfig& config);
-/// Implemented by the Slurm launcher's file (campaign/src/slurm*.cpp).
+/// Implemented in campaign/src/launch/launch_slurm*.cpp.
 std::unique_ptr<Launcher> make_slurm_launcher(const LauncherConfig& config);
 /// Dispatches on config.kind.
 std::unique_ptr<Launcher> make_launcher(const LauncherConfig& config);

@@ -151,6 +151,37 @@ ScanPlan plan_scan(const CampaignConfig& config, const ScanPosition& position, c
   summary["candidates_wanted"] = static_cast<std::int64_t>(pool.wanted);
   plan.candidate_count = static_cast<std::int64_t>(pool.found());
 
+  if (phase.picks == "edges") {
+    // Per axis the in-window candidates at the smallest and the largest value: the surrogate's
+    // predicted extent of the level set, to be tested by runs.
+    std::vector<Eigen::Index> rows;
+    nlohmann::json edges = nlohmann::json::array();
+    for (Eigen::Index a = 0; a < pool.points.cols() && pool.found() > 0; ++a) {
+      Eigen::Index low = 0, high = 0;
+      pool.points.col(a).minCoeff(&low);
+      pool.points.col(a).maxCoeff(&high);
+      for (const auto& [row, side] : {std::pair{low, "min"}, std::pair{high, "max"}}) {
+        auto at = std::find(rows.begin(), rows.end(), row);
+        if (at == rows.end() && static_cast<int>(rows.size()) < k_max) {
+          rows.push_back(row);
+          at = rows.end() - 1;
+        }
+        if (at != rows.end())
+          edges.push_back({{"axis", config.axis_names[static_cast<std::size_t>(a)]}, {"side", side},
+                           {"pick", static_cast<std::int64_t>(at - rows.begin())}});
+      }
+    }
+    PointSet picks(static_cast<Eigen::Index>(rows.size()), pool.points.cols());
+    for (std::size_t r = 0; r < rows.size(); ++r) picks.row(static_cast<Eigen::Index>(r)) = pool.points.row(rows[r]);
+    summary["edges"] = edges;
+    summary["edge_points"] = to_physical_rows(phase.space, picks);  // campaign axis order, physical
+    summary["picked_from_candidates"] = static_cast<std::int64_t>(rows.size());
+    plan.kind = "edges";
+    plan.summary = summary;
+    plan.points = to_physical_rows(phase.space, picks);
+    return plan;
+  }
+
   const int k = std::min(std::clamp(static_cast<int>(pool.found()), phase.batch_min, phase.batch_max), k_max);
   const auto from_pool = std::min<std::size_t>(static_cast<std::size_t>(k), pool.found());
   PointSet picks(0, static_cast<Eigen::Index>(phase.space.dimension()));

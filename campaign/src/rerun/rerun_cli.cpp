@@ -1,6 +1,6 @@
 // Command-line side of `deflect campaign rerun` and `deflect campaign rerun-report`.
 #include "deflect/campaign/rerun.hpp"
-#include "cli_support.hpp"
+#include "cli/cli_support.hpp"
 
 #include "deflect/solver/config.hpp"
 

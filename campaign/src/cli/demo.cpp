@@ -144,7 +144,7 @@ std::vector<TruthCheck> check_truth(const QueryResult& successful, const std::ve
   if (successful.rows.empty()) return checks;
   for (std::size_t a = 0; a < axes.size(); ++a) {
     TruthCheck check{axes[a], truth.parameters[a], std::numeric_limits<double>::infinity(),
-                     -std::numeric_limits<double>::infinity(), false};
+                     -std::numeric_limits<double>::infinity(), false, {}, {}};
     for (const auto& row : successful.rows) {
       const double value = row.run.parameters.at(axes[a]);
       check.successful_min = std::min(check.successful_min, value);
@@ -156,11 +156,36 @@ std::vector<TruthCheck> check_truth(const QueryResult& successful, const std::ve
   return checks;
 }
 
+// Which edge run tested which axis side: the edge scans' summaries list their points and sides.
+void add_edge_verdicts(std::vector<TruthCheck>& checks, const db::Store& store, const db::CampaignRecord& campaign) {
+  const auto rows = load_rows(store, campaign);
+  for (const auto& scan : store.scans(campaign.id)) {
+    if (scan.kind != "edges" || !scan.surrogate.contains("edges") || !scan.surrogate.contains("edge_points")) continue;
+    const auto& points = scan.surrogate.at("edge_points");
+    for (const auto& edge : scan.surrogate.at("edges")) {
+      const auto pick = edge.at("pick").get<std::size_t>();
+      if (pick >= points.size()) continue;
+      std::string verdict;
+      for (const auto& row : rows) {
+        if (row.run.scan_id != scan.id) continue;
+        bool same = true;
+        for (std::size_t a = 0; a < campaign.axis_names.size() && same; ++a)
+          same = row.run.parameters.at(campaign.axis_names[a]) == points.at(pick).at(a).get<double>();
+        if (same) verdict = row.run.state == db::RunState::finished ? row.verdict : db::to_string(row.run.state);
+      }
+      for (auto& check : checks)
+        if (check.axis == edge.at("axis").get<std::string>())
+          (edge.at("side") == "min" ? check.min_edge : check.max_edge) = verdict.empty() ? "not run" : verdict;
+    }
+  }
+}
+
 nlohmann::json to_json(const DemoSummary& summary) {
   nlohmann::json checks = nlohmann::json::array();
   for (const auto& c : summary.truth_checks)
     checks.push_back({{"axis", c.axis}, {"truth", c.truth}, {"successful_min", c.successful_min},
-                      {"successful_max", c.successful_max}, {"inside", c.inside}});
+                      {"successful_max", c.successful_max}, {"inside", c.inside},
+                      {"min_edge", c.min_edge}, {"max_edge", c.max_edge}});
   nlohmann::json scans = nlohmann::json::array();
   for (const auto& [id, scan] : summary.scans)
     scans.push_back({{"scan_id", id}, {"runs", scan.runs}, {"successes", scan.successes},
@@ -262,6 +287,7 @@ DemoSummary run_demo(const DemoOptions& options, std::ostream& out) {
     summary.successes = static_cast<int>(successful.rows.size());
     summary.truth_checks = check_truth(successful, provisional.axis_names, truth);
     const auto campaign_record = select_campaign(store, "");
+    add_edge_verdicts(summary.truth_checks, store, campaign_record);
     for (const auto& row : load_rows(store, campaign_record)) {
       auto& scan = summary.scans[row.run.scan_id];
       ++scan.runs;
@@ -297,7 +323,11 @@ DemoSummary run_demo(const DemoOptions& options, std::ostream& out) {
   for (const auto& check : summary.truth_checks) {
     out << "  " << std::left << std::setw(16) << check.axis << std::right << " truth " << std::setw(12)
         << check.truth << "  successful range [" << check.successful_min << ", " << check.successful_max << "]  "
-        << (check.inside ? "inside" : "OUTSIDE") << "\n";
+        << (check.inside ? "inside" : "OUTSIDE");
+    if (!check.min_edge.empty() || !check.max_edge.empty())
+      out << "  (edge runs: low " << (check.min_edge.empty() ? "-" : check.min_edge) << ", high "
+          << (check.max_edge.empty() ? "-" : check.max_edge) << ")";
+    out << "\n";
   }
   if (!summary.truth_checks.empty()) {
     out << "  truth inside every range: " << (summary.truth_inside_ranges ? "yes" : "no")

@@ -94,6 +94,8 @@ PhaseConfig read_phase(ConfigSection section, const std::vector<std::string>& ax
   }
   batch.finish();
   phase.candidates = static_cast<int>(section.integer("candidates", 10'000, 1, 10'000'000));
+  phase.picks = section.choice("picks", "spread", {"spread", "edges"});
+  if (first && phase.picks == "edges") section.fail("picks", "\"spread\" in the first phase (edges need a surrogate trained on a search)");
   phase.max_candidate_draws =
       static_cast<int>(section.integer("max_candidate_draws", std::max(1'000'000, phase.candidates), 1, 1'000'000'000));
   if (phase.max_candidate_draws < phase.candidates) {

@@ -1,7 +1,7 @@
 // Command-line side of `deflect campaign status`.
 #include "deflect/campaign/status.hpp"
 
-#include "cli_support.hpp"
+#include "cli/cli_support.hpp"
 
 #include <CLI/CLI.hpp>
 

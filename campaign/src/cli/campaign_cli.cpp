@@ -2,7 +2,7 @@
 #include "deflect/campaign/campaign.hpp"
 #include "deflect/campaign/cost.hpp"
 #include "deflect/campaign/rerun.hpp"
-#include "cli_support.hpp"
+#include "cli/cli_support.hpp"
 
 #include "deflect/extrapolate/history_fit.hpp"
 #include "deflect/solver/config.hpp"

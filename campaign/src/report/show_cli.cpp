@@ -1,6 +1,6 @@
 // `deflect show RUN_DIR`: one slice picture of one run, from its snapshots, into an SVG file.
 #include "deflect/campaign/slice.hpp"
-#include "cli_support.hpp"
+#include "cli/cli_support.hpp"
 
 #include <CLI/CLI.hpp>
 

@@ -131,25 +131,25 @@ int run_cli(int argc, char** argv) {
         ->check(CLI::Range(1, 1024));
   }
 
-  // `campaign new|run`, `extrapolate` (campaign/src/campaign_cli.cpp): CLI11 callbacks that report
+  // `campaign new|run`, `extrapolate` (campaign/src/cli/campaign_cli.cpp): CLI11 callbacks that report
   // their errors as CLI::RuntimeError(exit code).
   void add_campaign_commands(CLI::App & app);
   add_campaign_commands(app);
 
-  // `query`, `analyze trends`, `campaign status` (campaign/src/query_cli.cpp); after the above,
+  // `query`, `analyze trends`, `campaign status` (campaign/src/query/query_cli.cpp); after the above,
   // since `campaign status` joins the `campaign` subcommand.
   void add_query_commands(CLI::App & app);
   add_query_commands(app);
 
-  // `report` (campaign/src/report_cli.cpp): a CLI11 callback, errors as CLI::RuntimeError(exit code).
+  // `report` (campaign/src/report/report_cli.cpp): a CLI11 callback, errors as CLI::RuntimeError(exit code).
   void register_report_command(CLI::App & app);
   register_report_command(app);
 
-  // `show` (campaign/src/show_cli.cpp): a slice picture of one run's snapshot.
+  // `show` (campaign/src/report/show_cli.cpp): a slice picture of one run's snapshot.
   void register_show_command(CLI::App & app);
   register_show_command(app);
 
-  // `demo` (campaign/src/demo.cpp): the hidden-truth inverse test, the README's first command.
+  // `demo` (campaign/src/cli/demo.cpp): the hidden-truth inverse test, the README's first command.
   void add_demo_command(CLI::App & app);
   add_demo_command(app);
 
