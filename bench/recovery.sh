@@ -16,6 +16,10 @@ truths=(
   "strong-dense      3e7 3e5 2e10 1e8 1e6 100 0.10"
   "weak-very-porous  3e5 3e3 3e8  3e6 1e4 10  0.50"
   "strong-porous     3e7 1e5 1e10 1e8 1e6 100 0.45"
+  "weak-dense        3e5 3e3 3e8  3e6 1e4 10  0.10"
+  "middle            3e6 1e4 3e9  1e7 1e5 30  0.25"
+  "strong-very-porous 5e7 5e5 2e10 2e8 3e6 300 0.55"
+  "weakest-dense     2e5 500 2e8  3e6 3e3 3   0.15"
 )
 for line in "${truths[@]}"; do
   read -r name ys yd gs gd pm pdm phi <<<"$line"
@@ -38,6 +42,7 @@ done
 /usr/bin/python3 - "$out" "${truths[@]}" <<'PY'
 import json, sys, os
 out = sys.argv[1]
+totals = dict(truths=0, bracketed=0, pairs=0, pairs_possible=0, inside=0, edges=0, confirmed=0)
 print(f"{'truth':18} {'dV_obs [m/s]':>12} {'runs':>5} {'succ':>5} {'rate':>6} {'per-scan successes/runs':28} {'brackets truth':>15} {'nearest':>8} {'saved [s]':>9} {'wall [s]':>8}")
 for line in sys.argv[2:]:
     name = line.split()[0]
@@ -52,4 +57,17 @@ for line in sys.argv[2:]:
     nearest = s["nearest_success_distance"]
     print(f"{name:18} {s['observed_delta_v_m_s']:12.4g} {s['runs']:5d} {s['successes']:5d} {rate:6.1%} {scans:28} {bracket:>15} "
           f"{(nearest if nearest is not None else float('nan')):8.3f} {s['simulated_time_saved_s']:9.4f} {s['wall_time_s']:8.0f}")
+    totals["truths"] += 1
+    totals["bracketed"] += 1 if s["truth_inside_ranges"] else 0
+    for c in s["truth_checks"]:
+        totals["pairs"] += 1
+        totals["inside"] += 1 if c["inside"] else 0
+        for side in ("min_edge", "max_edge"):
+            if c.get(side):
+                totals["edges"] += 1
+                totals["confirmed"] += 1 if c[side] == "success" else 0
+    totals["pairs_possible"] += 7
+print(f"(truth, parameter) pairs inside the successful range: {totals['inside']} of {totals['pairs_possible']}; "
+      f"truths bracketed on all seven: {totals['bracketed']} of {totals['truths']}; "
+      f"edge runs that confirmed their edge (successes): {totals['confirmed']} of {totals['edges']}")
 PY

@@ -147,3 +147,48 @@ TEST_CASE("exploration fills a batch the surrogate cannot fill, and the budget c
   CHECK(fallback.kind == "random");
   CHECK(fallback.points.size() == static_cast<std::size_t>(config.phases[0].batch_max));
 }
+
+TEST_CASE("edge picks test the extremes of each axis among the candidates predicted inside the window", "[plan]") {
+  auto config = model_config();
+  config.phases[0].first_scan_runs = 40;
+  config.phases[0].batch_max = 16;
+  const auto sequence = scan_sequence(config);
+  const auto first = plan_scan(config, sequence[0], {});
+  const auto known = learned(config, first);
+  auto edges_config = config;
+  edges_config.phases[0].picks = "edges";
+  const auto edges = plan_scan(edges_config, sequence[1], known);
+  REQUIRE(edges.kind == "edges");
+  const auto& listed = edges.summary.at("edges");
+  CHECK(listed.size() == 2 * config.axis_names.size());  // a min and a max for every axis
+  CHECK(edges.points.size() <= 2 * config.axis_names.size());
+  CHECK(edges.points.size() >= 2);
+  CHECK(edges.summary.at("edge_points").size() == edges.points.size());
+  // Same seed and learned runs as the search's surrogate scan: same candidates, same tree.
+  const auto tree = deflect::surrogate::RegressionTree::from_json(edges.summary.at("tree"));
+  const auto& space = config.phases[0].space;
+  std::vector<Eigen::VectorXd> unit;
+  for (const auto& p : edges.points) {
+    unit.push_back(space.to_unit(p));
+    CHECK(config.in_window(tree.predict(std::span<const double>(unit.back().data(), 4))));
+  }
+  // Each edge pick is the pool's extreme on its axis, so no other pick (all from the pool) lies beyond it.
+  for (const auto& edge : listed) {
+    const auto axis = static_cast<Eigen::Index>(std::find(config.axis_names.begin(), config.axis_names.end(),
+                                                          edge.at("axis").get<std::string>()) -
+                                                config.axis_names.begin());
+    const auto pick = edge.at("pick").get<std::size_t>();
+    REQUIRE(pick < unit.size());
+    for (const auto& other : unit) {
+      if (edge.at("side") == "min") CHECK(unit[pick](axis) <= other(axis));
+      else CHECK(unit[pick](axis) >= other(axis));
+    }
+  }
+  std::cout << "edges: " << edges.points.size() << " runs for " << listed.size() << " axis sides from "
+            << edges.candidate_count << " candidates\n";
+
+  // The first phase cannot test edges: there is no surrogate yet.
+  auto doc = deflect::test::model_campaign_document("/bin/true");
+  doc["campaign"]["phases"][0]["picks"] = "edges";
+  CHECK_THROWS_WITH(campaign_config_from_json(doc, "c.json"), Catch::Contains("/picks"));
+}
