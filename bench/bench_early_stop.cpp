@@ -40,15 +40,6 @@ struct Tally {
   }
 };
 
-campaign::RunHistory history_of(const std::vector<db::HistorySample>& samples) {
-  campaign::RunHistory h;
-  for (const auto& s : samples) {
-    h.time_s.push_back(s.time_s);
-    h.delta_v_m_s.push_back(s.delta_v_m_s);
-  }
-  return h;
-}
-
 Tally replay(const db::Store& store, const db::CampaignRecord& record, campaign::CampaignConfig config) {
   config.early_stop.enabled = true;
   const double t_end = config.run_template.at(nlohmann::json::json_pointer(config.t_end_pointer)).get<double>();
@@ -61,7 +52,7 @@ Tally replay(const db::Store& store, const db::CampaignRecord& record, campaign:
     judged[run.id] = campaign::judge_run(record, run, store.metrics(run.id), store.fit(run.id, "delta_v"), store.fit(run.id, "beta"));
     const auto& j = judged[run.id];
     if (run.state == db::RunState::finished)
-      ratios[run.id] = campaign::prefix_ratios(history_of(store.history(run.id)),
+      ratios[run.id] = campaign::prefix_ratios(campaign::history_from_samples(store.history(run.id)),
                                                j.delta_v.basis == campaign::DeltaVBasis::extrapolated ? j.delta_v.value : std::nullopt,
                                                config.early_stop);
   }
@@ -79,7 +70,7 @@ Tally replay(const db::Store& store, const db::CampaignRecord& record, campaign:
     for (const auto& run : runs) {
       if (run.scan_id != scans[order].id || run.rerun_of || run.state != db::RunState::finished) continue;
       const auto& j = judged.at(run.id);
-      const auto verdict = campaign::early_stop_verdict(history_of(store.history(run.id)), config,
+      const auto verdict = campaign::early_stop_verdict(campaign::history_from_samples(store.history(run.id)), config,
                                                         config.early_stop.calibrated ? &calibration : nullptr);
       const double saved = verdict ? t_end - verdict->decision_time_s : 0.0;
       switch (j.verdict) {

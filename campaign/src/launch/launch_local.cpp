@@ -116,8 +116,8 @@ class LocalLauncher final : public Launcher {
     std::erase_if(environment, [](const std::string& entry) { return entry.rfind("OMP_NUM_THREADS=", 0) == 0; });
     environment.push_back("OMP_NUM_THREADS=" + std::to_string(config_.threads_per_rank));
     // A one-rank job is an MPI singleton. Open MPI starts an orted daemon for every singleton and
-    // probes its network transports: 0.5 s of an idle core per run, 15 % of a demo run (measured:
-    // MPI_Init + MPI_Finalize 0.55 s → 0.13 s). Isolated, shared-memory-free and self-only, it needs
+    // probes its network transports (measured: MPI_Init + MPI_Finalize 0.55 s → 0.13 s), about 0.4 s of
+    // an idle core per run where a demo run takes ~2 s. Isolated, shared-memory-free and self-only, it needs
     // none of that; a user's own setting of these variables wins.
     if (request.ranks <= 1 && config_.isolated_singletons) {
       for (const char* setting : {"OMPI_MCA_ess_singleton_isolated=1", "OMPI_MCA_pml=ob1", "OMPI_MCA_btl=self"}) {
@@ -294,22 +294,22 @@ class LocalLauncher final : public Launcher {
  public:
   void wait_for_change(std::chrono::duration<double> timeout) override {
     std::vector<pollfd> fds;
-    for (const auto& [pid, fd] : exit_watch_) fds.push_back({fd, POLLIN, 0});
+    std::vector<pid_t> pids;
+    for (const auto& [pid, fd] : exit_watch_) {
+      fds.push_back({fd, POLLIN, 0});
+      pids.push_back(pid);
+    }
     if (fds.empty()) {
       std::this_thread::sleep_for(timeout);
       return;
     }
     const int ms = static_cast<int>(std::ceil(std::chrono::duration<double, std::milli>(timeout).count()));
-    ::poll(fds.data(), fds.size(), ms);
-    // An exited child stays readable until it is reaped (check); forget it so the next wait waits.
-    for (auto it = exit_watch_.begin(); it != exit_watch_.end();) {
-      pollfd one{it->second, POLLIN, 0};
-      if (::poll(&one, 1, 0) > 0) {
-        ::close(it->second);
-        it = exit_watch_.erase(it);
-      } else {
-        ++it;
-      }
+    if (::poll(fds.data(), fds.size(), ms) <= 0) return;
+    // An exited child's pidfd stays readable; forget it so the next wait waits for the others.
+    for (std::size_t k = 0; k < fds.size(); ++k) {
+      if (fds[k].revents == 0) continue;
+      ::close(fds[k].fd);
+      exit_watch_.erase(pids[k]);
     }
   }
 

@@ -161,11 +161,6 @@ const RunJudgement& CampaignRunner::judgement_of(const db::RunRecord& run) {
              judge_run(campaign_, run, store_.metrics(run.id), store_.fit(run.id, "delta_v"), store_.fit(run.id, "beta"));
 }
 
-std::set<std::int64_t> CampaignRunner::runs_learned_by(std::size_t scan_order, const std::vector<db::ScanRecord>& scans,
-                                                       const std::vector<db::RunRecord>& runs) const {
-  return campaign::runs_learned_by(scan_order, scans, runs, overlap_runs_);
-}
-
 const PrefixCalibration* CampaignRunner::calibration_for(const db::RunRecord& run) {
   if (run.rerun_of || !config_.early_stop.enabled || !config_.early_stop.calibrated) return nullptr;
   if (const auto it = calibrations_.find(run.scan_id); it != calibrations_.end()) return &it->second;
@@ -175,7 +170,7 @@ const PrefixCalibration* CampaignRunner::calibration_for(const db::RunRecord& ru
     if (scans[s].id == run.scan_id) order = s;
   if (order == scans.size()) return nullptr;
   const auto runs = store_.runs(campaign_.id);
-  const auto learned = runs_learned_by(order, scans, runs);
+  const auto learned = runs_learned_by(order, scans, runs, overlap_runs_);
   std::vector<std::vector<PrefixRatio>> ratios;
   for (const auto& other : runs) {
     // Only runs that went to t_end teach what a prefix misses; their ΔV∞ must be trustworthy.
@@ -183,11 +178,7 @@ const PrefixCalibration* CampaignRunner::calibration_for(const db::RunRecord& ru
     auto cached = prefix_ratios_.find(other.id);
     if (cached == prefix_ratios_.end()) {
       const auto& judgement = judgement_of(other);
-      RunHistory history;
-      for (const auto& sample : store_.history(other.id)) {
-        history.time_s.push_back(sample.time_s);
-        history.delta_v_m_s.push_back(sample.delta_v_m_s);
-      }
+      const auto history = history_from_samples(store_.history(other.id));
       const auto final_value = judgement.delta_v.basis == DeltaVBasis::extrapolated ? judgement.delta_v.value : std::nullopt;
       std::vector<PrefixRatio> values;
       try {
@@ -238,7 +229,7 @@ CampaignRunner::Planning CampaignRunner::plan_next_scan() {
   // overlap) the last `overlap_runs_` runs of the previous scan. Those are the ones still going when
   // the rest have settled; they are kept away from (best-candidate) but not learned from, and the
   // next scan is planned without waiting for them, so the cores they free find work queued.
-  const auto learned = runs_learned_by(scans.size(), scans, runs);
+  const auto learned = runs_learned_by(scans.size(), scans, runs, overlap_runs_);
   for (const auto& run : runs)
     if (learned.count(run.id) && !is_settled(run)) return Planning::waiting;
   int max_new = -1;
@@ -382,8 +373,11 @@ void CampaignRunner::report_progress() {
       case db::RunState::stopped_early: ++c.stopped_early; break;
       case db::RunState::failed: ++c.failed; break;
     }
-    if (!run.rerun_of && judgement_of(run).success()) ++c.successes;
-    if (!run.rerun_of && judgement_of(run).verdict == Verdict::undecided) ++c.undecided;
+    if (!run.rerun_of) {
+      const Verdict verdict = judgement_of(run).verdict;
+      c.successes += verdict == Verdict::success ? 1 : 0;
+      c.undecided += verdict == Verdict::undecided ? 1 : 0;
+    }
     if (run.wall_time_s) {
       wall_sum += *run.wall_time_s;
       ++wall_count;
@@ -453,8 +447,11 @@ CampaignSummary CampaignRunner::run() {
     switch (run.state) {
       case db::RunState::finished: {
         ++summary_.finished;
-        if (!run.rerun_of && judgement_of(run).success()) ++summary_.successes;
-        if (!run.rerun_of && judgement_of(run).verdict == Verdict::undecided) ++summary_.undecided;
+        if (!run.rerun_of) {
+          const Verdict verdict = judgement_of(run).verdict;
+          summary_.successes += verdict == Verdict::success ? 1 : 0;
+          summary_.undecided += verdict == Verdict::undecided ? 1 : 0;
+        }
         break;
       }
       case db::RunState::stopped_early: {

@@ -110,6 +110,15 @@ std::vector<PrefixRatio> prefix_ratios(const RunHistory& history, std::optional<
   return out;
 }
 
+RunHistory history_from_samples(const std::vector<db::HistorySample>& samples) {
+  RunHistory history;
+  for (const auto& sample : samples) {
+    history.time_s.push_back(sample.time_s);
+    history.delta_v_m_s.push_back(sample.delta_v_m_s);
+  }
+  return history;
+}
+
 const PrefixCalibration::Band* PrefixCalibration::band(std::size_t rows, int min_runs) const {
   const auto it = by_rows.find(rows);
   return it != by_rows.end() && it->second.runs >= min_runs ? &it->second : nullptr;

@@ -50,10 +50,6 @@ class CampaignRunner {
   [[nodiscard]] const RunJudgement& judgement_of(const db::RunRecord& run);
   /// Its best ΔV: what the surrogate learns from.
   [[nodiscard]] std::optional<double> outcome_of(const db::RunRecord& run) { return judgement_of(run).delta_v.value; }
-  /// Ids of the search runs scan number `scan_order` (0-based among search_scans()) learns from:
-  /// every run of the earlier scans but the previous scan's last overlap_runs_ (docs/campaign.md).
-  [[nodiscard]] std::set<std::int64_t> runs_learned_by(std::size_t scan_order, const std::vector<db::ScanRecord>& scans,
-                                                       const std::vector<db::RunRecord>& runs) const;
   /// The early-stop calibration of a search run: from the finished runs its scan learned from
   /// (nullptr for re-runs or when calibration is off).
   [[nodiscard]] const PrefixCalibration* calibration_for(const db::RunRecord& run);

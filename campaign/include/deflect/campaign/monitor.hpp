@@ -62,6 +62,9 @@ struct PrefixCalibration {
 [[nodiscard]] PrefixCalibration calibrate_prefixes(const std::vector<std::vector<PrefixRatio>>& runs,
                                                    const EarlyStopConfig& rule);
 
+/// The time and ΔV columns of a history the store keeps (what the early-stop rule reads).
+[[nodiscard]] RunHistory history_from_samples(const std::vector<db::HistorySample>& samples);
+
 struct EarlyStopVerdict {
   std::size_t decision_rows = 0;     // length of the prefix that decided
   double decision_time_s = 0.0;      // its last simulated time

@@ -43,7 +43,7 @@ enum class Verdict { success, undecided, miss, not_judged };
 /// For a finished run: success (trustworthy ΔV∞ in the window), miss (trustworthy ΔV∞ outside),
 /// undecided (no trustworthy ΔV∞); not_judged for every other state (and for runs of
 /// a campaign without a target window). Re-runs are judged by the same rule; callers that count the
-/// search's successes leave them out (`is_rerun`).
+/// search's successes leave them out (RunRecord::rerun_of).
 [[nodiscard]] Verdict judge_run(const db::CampaignRecord& campaign, db::RunState state, const BestValue& delta_v);
 
 /// What a stored run stands for, read from the store's records.
