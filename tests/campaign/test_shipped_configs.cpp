@@ -4,16 +4,19 @@
 #include "deflect/solver/config.hpp"
 
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace fs = std::filesystem;
 using namespace deflect;
 
 TEST_CASE("shipped campaign configs load with their phases and bindings", "[campaign][configs]") {
   int campaigns = 0;
-  for (const auto& entry : fs::directory_iterator(fs::path(DEFLECT_SOURCE_DIR) / "configs")) {
+  for (const auto& entry : fs::recursive_directory_iterator(fs::path(DEFLECT_SOURCE_DIR) / "configs")) {
     if (entry.path().extension() != ".json") continue;
     const auto document = solver::read_json_file(entry.path().string());
     if (!document.contains("campaign")) continue;
@@ -25,7 +28,53 @@ TEST_CASE("shipped campaign configs load with their phases and bindings", "[camp
     CHECK_FALSE(config.phases.empty());
     ++campaigns;
   }
-  CHECK(campaigns >= 4);  // demo, inverse_test, inverse_test_coarse, dart_dimorphos
+  // demo, inverse_test, inverse_test_coarse, inverse_test_converged, dart_dimorphos, 4 ladder rungs
+  CHECK(campaigns >= 9);
+}
+
+namespace {
+
+// The keys in which a resolution rung may differ from configs/inverse_test_coarse.json: everything
+// else (shape, impact, material, campaign search) is the same inverse test, so a ladder measures
+// resolution alone.
+bool rung_may_change(const std::string& pointer) {
+  for (const char* prefix : {"/description", "/problem/resolution", "/problem/crater", "/impactor/particles_per_radius",
+                             "/impactor/allow_under_resolved", "/numerics/time_bins", "/campaign/name",
+                             "/campaign/_note"}) {
+    if (pointer.rfind(prefix, 0) == 0) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+TEST_CASE("the resolution ladder and the converged config are the coarse inverse test at other resolutions",
+          "[campaign][configs]") {
+  const fs::path configs = fs::path(DEFLECT_SOURCE_DIR) / "configs";
+  const auto coarse = solver::read_json_file((configs / "inverse_test_coarse.json").string());
+  std::vector<fs::path> rungs;
+  for (const auto& entry : fs::directory_iterator(configs / "ladder"))
+    if (entry.path().extension() == ".json") rungs.push_back(entry.path());
+  rungs.push_back(configs / "inverse_test_converged.json");
+  CHECK(rungs.size() >= 5);
+  std::vector<double> spacings;
+  for (const auto& path : rungs) {
+    INFO(path.filename().string());
+    const auto rung = solver::read_json_file(path.string());
+    for (const auto& operation : nlohmann::json::diff(coarse, rung)) {
+      const auto pointer = operation.at("path").get<std::string>();
+      INFO(pointer);
+      CHECK(rung_may_change(pointer));
+    }
+    // A resolved impactor on every rung (the coarse config's one particle is the gap this closes).
+    CHECK(rung.at("impactor").at("particles_per_radius").get<double>() >= 3.0);
+    CHECK(rung.at("numerics").at("time_bins").at("max_bins").get<int>() > 0);
+    if (path.parent_path().filename() == "ladder")
+      spacings.push_back(rung.at("problem").at("resolution").at("spacing_at_impact_m").get<double>());
+  }
+  std::sort(spacings.begin(), spacings.end());
+  REQUIRE(spacings.size() >= 4);
+  for (std::size_t k = 1; k < spacings.size(); ++k) CHECK(spacings[k] / spacings[k - 1] == Approx(2.0));
 }
 
 TEST_CASE("the demo's hidden truth covers every axis and lies inside the search space", "[campaign][configs]") {
