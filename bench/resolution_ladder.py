@@ -49,6 +49,11 @@ SIDE = {
     # Run-to-run noise: the same rung with other Weibull flaw draws (controls.seed).
     'seed_2': {'seed': 2},
     'seed_3': {'seed': 3},
+    # The target's EOS (the paper's LEOS/ANEOS SiO2 is not open; docs/materials.md): other open sets.
+    # A set's reference density is the solid density, so the asteroid's mass moves with it.
+    'eos_tillotson_granite': {'eos': {'type': 'tillotson', 'material': 'granite'}},
+    'eos_tillotson_basalt': {'eos': {'type': 'tillotson', 'material': 'basalt'}},
+    'eos_mie_gruneisen_granite': {'eos': {'type': 'mie_gruneisen', 'material': 'granite'}},
     'quintic_kernel': {'numerics': {'kernel': 'quintic_spline', 'nodes_per_h': 1.35}},
 }
 QUANTITIES = ('delta_v', 'beta', 'ejecta_mass', 'damaged_mass_fraction')
@@ -78,6 +83,8 @@ def make_spec(template, material, dx, shell_ratio, ppr, max_bins, t_end, times):
     target['damage']['P_min_Pa'] = params['P_min_Pa']
     target['damage']['P_d_min_Pa'] = params['P_d_min_Pa']
     target['porosity']['porosity'] = params['porosity']
+    if shell_ratio is None:  # the rung's own grading
+        shell_ratio = spec['problem']['resolution']['shell_ratio']
     spec['problem']['resolution'] = {'spacing_at_impact_m': dx, 'shell_ratio': shell_ratio,
                                      'max_spacing_m': 4.0}
     spec['problem']['crater'] = {'times_s': [t for t in times if t < t_end]}
@@ -89,6 +96,14 @@ def make_spec(template, material, dx, shell_ratio, ppr, max_bins, t_end, times):
     spec['controls'] = {'t_end_s': t_end, 'history_interval_s': 0.001, 'checkpoint_interval_wall_s': 600,
                         'seed': 1}
     return spec
+
+
+def folder_name(label, spec):
+    """'0.25m_x1.0375' for a rung, with '_<side>' for a side run: spacing and grading name the run."""
+    resolution = spec['problem']['resolution']
+    side = label.split(':', 1)[1] if ':' in label else None
+    name = f"{resolution['spacing_at_impact_m']:g}m_x{resolution['shell_ratio']:g}"
+    return name + (f'_{side}' if side else '')
 
 
 def run_one(deflect, folder, spec):
@@ -173,7 +188,8 @@ def main():
     parser.add_argument('--out', default=os.path.join(ROOT, 'bench-out', 'ladder'))
     parser.add_argument('--rungs', help='spacings at the impact point [m], coarse to fine (default: those of '
                         'configs/ladder/*.json; a spacing without its own config takes the coarsest one\'s)')
-    parser.add_argument('--shell-ratio', type=float, default=1.15)
+    parser.add_argument('--shell-ratio', type=float,
+                        help='one shell grading for every rung (default: each rung\'s own, refined with it)')
     parser.add_argument('--ppr', type=float, default=3.0, help='impactor particles per radius')
     parser.add_argument('--max-bins', type=int, default=6)
     parser.add_argument('--t-end', type=float, default=0.1)
@@ -198,7 +214,7 @@ def main():
 
     jobs = []
     for material in materials:
-        for dx in rungs:
+        for dx in reversed(rungs):  # the finest, longest runs first, so the cheap ones fill the gaps
             jobs.append((material, f'{dx:g}', spec_for(material, dx, args.shell_ratio, args.ppr, args.max_bins)))
     for material in materials:  # after every ladder: the side runs only qualify its answer
         if args.side:
@@ -208,13 +224,15 @@ def main():
                                 change.get('particles_per_radius', args.ppr), change.get('max_bins', args.max_bins))
                 spec['numerics'].update(change.get('numerics', {}))
                 spec['controls']['seed'] = change.get('seed', spec['controls']['seed'])
+                if 'eos' in change:
+                    spec['target']['material']['eos'] = change['eos']
                 jobs.append((material, f'{dx:g}:{name}', spec))
     print(f'== resolution ladder: {len(jobs)} runs to {args.t_end:g} s, {args.jobs} at once, 1 thread each, '
           f'{time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}, load average {os.getloadavg()[0]:.2f} '
           f'{os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}', flush=True)
     folders = {}
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        futures = {pool.submit(run_one, args.deflect, os.path.join(args.out, m, label.replace(':', '_')), s):
+        futures = {pool.submit(run_one, args.deflect, os.path.join(args.out, m, folder_name(label, s)), s):
                    (m, label) for m, label, s in jobs}
         for future in concurrent.futures.as_completed(futures):
             material, label = futures[future]

@@ -16,7 +16,11 @@ using namespace deflect;
 
 TEST_CASE("shipped campaign configs load with their phases and bindings", "[campaign][configs]") {
   int campaigns = 0;
-  for (const auto& entry : fs::recursive_directory_iterator(fs::path(DEFLECT_SOURCE_DIR) / "configs")) {
+  std::vector<fs::path> files;
+  for (const char* folder : {"configs", "configs/ladder"})  // configs/paper holds the paper's record, not configs
+    for (const auto& entry : fs::directory_iterator(fs::path(DEFLECT_SOURCE_DIR) / folder)) files.push_back(entry.path());
+  for (const auto& path : files) {
+    const fs::directory_entry entry(path);
     if (entry.path().extension() != ".json") continue;
     const auto document = solver::read_json_file(entry.path().string());
     if (!document.contains("campaign")) continue;
