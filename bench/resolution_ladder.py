@@ -17,7 +17,8 @@ p = ln((f1 - f2)/(f2 - f3)) / ln r, with each rung's deviation from that limit. 
 Delta V(t_last) lies within --tolerance of the limit for every material is reported as the trusted one.
 
     /usr/bin/python3 bench/resolution_ladder.py [--deflect build/deflect] [--out bench-out/ladder]
-        [--rungs 1,0.5,0.25,0.125] [--t-end 0.1] [--jobs 2] [--side] [--json FILE] [--plot FILE]
+        [--rungs 1,0.5,0.25,0.125] [--shell-ratio R] [--t-end 0.1] [--jobs 2] [--side] [--report-only]
+        [--json FILE] [--plot FILE]
 """
 import argparse
 import concurrent.futures
@@ -106,13 +107,19 @@ def folder_name(label, spec):
     return name + (f'_{side}' if side else '')
 
 
+def finished_with(folder, spec):
+    """Whether the folder holds a finished run of exactly this spec."""
+    spec_path = os.path.join(folder, 'spec.json')
+    result_path = os.path.join(folder, 'run', 'result.json')
+    return (os.path.exists(spec_path) and os.path.exists(result_path) and json.load(open(spec_path)) == spec
+            and json.load(open(result_path)).get('status') == 'finished')
+
+
 def run_one(deflect, folder, spec):
     os.makedirs(folder, exist_ok=True)
     spec_path = os.path.join(folder, 'spec.json')
-    result_path = os.path.join(folder, 'run', 'result.json')
-    if os.path.exists(spec_path) and os.path.exists(result_path):
-        if json.load(open(spec_path)) == spec and json.load(open(result_path)).get('status') == 'finished':
-            return folder, 'reused'
+    if finished_with(folder, spec):
+        return folder, 'reused'
     json.dump(spec, open(spec_path, 'w'), indent=1)
     restart = []
     if os.path.exists(spec_path) and os.path.isdir(os.path.join(folder, 'run', 'checkpoint')):
@@ -199,6 +206,7 @@ def main():
     parser.add_argument('--side', action='store_true', help='also the side runs, at --side-rung')
     parser.add_argument('--side-rung', type=float, default=0.25, help='spacing of the side runs [m]')
     parser.add_argument('--tolerance', type=float, default=0.05)
+    parser.add_argument('--report-only', action='store_true', help='tables of the finished runs; start none')
     parser.add_argument('--json', help='write the summary here')
     parser.add_argument('--plot', help='write Delta V(t) per rung and material here (PNG or SVG)')
     args = parser.parse_args()
@@ -231,9 +239,18 @@ def main():
           f'{time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}, load average {os.getloadavg()[0]:.2f} '
           f'{os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}', flush=True)
     folders = {}
+    if args.report_only:  # tables of the finished runs; nothing is started
+        for m, label, spec in jobs:
+            folder = os.path.join(args.out, m, folder_name(label, spec))
+            if finished_with(folder, spec):
+                folders[(m, label)] = folder
+        jobs = [job for job in jobs if (job[0], job[1]) in folders]
+        missing = [m for m in materials for dx in rungs if (m, f'{dx:g}') not in folders]
+        if missing:
+            sys.exit(f'--report-only: rungs not finished for {sorted(set(missing))}')
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         futures = {pool.submit(run_one, args.deflect, os.path.join(args.out, m, folder_name(label, s)), s):
-                   (m, label) for m, label, s in jobs}
+                   (m, label) for m, label, s in jobs if (m, label) not in folders}
         for future in concurrent.futures.as_completed(futures):
             material, label = futures[future]
             folder, how = future.result()
@@ -248,7 +265,8 @@ def main():
     ratio = rungs[-2] / rungs[-1]
     trusted = {}
     for material in materials:
-        rows = {label: summarise(folders[(material, label)], times) for m, label, _ in jobs if m == material}
+        labels = [f'{dx:g}' for dx in rungs] + [label for m, label, _ in jobs if m == material and ':' in label]
+        rows = {label: summarise(folders[(material, label)], times) for label in labels}
         ladder = [rows[f'{dx:g}'] for dx in rungs]
         limits = {}
         for t in times:
