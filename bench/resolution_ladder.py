@@ -149,11 +149,27 @@ def at_time(names, data, column, t):
     return None
 
 
+def partial_result(folder, names, data):
+    """What result.json would say of a run still under way (or stopped): from its history and newest checkpoint."""
+    import glob
+    import h5py
+    checkpoints = sorted(glob.glob(os.path.join(folder, 'run', 'checkpoint', 'ckpt_*.h5')))
+    count = int(h5py.File(checkpoints[-1], 'r').attrs['particle_count']) if checkpoints else None
+    last = data[-1]
+    return {'particles': count, 'steps': int(last[names.index('step')]), 'wall_time_s': last[names.index('wall_time')],
+            'setup': {'particles': {'impactor_particles': None}}, 'status': 'unfinished',
+            'metrics': {'simulated_time_s': last[0], 'initial_asteroid_mass_kg': data[0][names.index('asteroid_mass')]}}
+
+
 def summarise(folder, times):
-    result = json.load(open(os.path.join(folder, 'run', 'result.json')))
     names, data = history(folder)
+    path = os.path.join(folder, 'run', 'result.json')
+    result = json.load(open(path)) if os.path.exists(path) else partial_result(folder, names, data)
+    if result.get('status') not in ('finished', 'unfinished'):
+        result = partial_result(folder, names, data)
     particles = result['setup']['particles']
-    row = {'particles': result['particles'], 'impactor_particles': particles['impactor_particles'],
+    row = {'status': result.get('status'), 'particles': result['particles'],
+           'impactor_particles': particles['impactor_particles'],
            'steps': result['steps'], 'substeps': result.get('substeps'),
            'particle_updates': result.get('particle_updates'), 'wall_s': result['wall_time_s'],
            'simulated_s': result['metrics']['simulated_time_s'],
@@ -204,9 +220,12 @@ def main():
     parser.add_argument('--materials', default=','.join(MATERIALS))
     parser.add_argument('--jobs', type=int, default=2)
     parser.add_argument('--side', action='store_true', help='also the side runs, at --side-rung')
+    parser.add_argument('--sides', help='only these side runs (comma-separated names; default: all)')
     parser.add_argument('--side-rung', type=float, default=0.25, help='spacing of the side runs [m]')
     parser.add_argument('--tolerance', type=float, default=0.05)
     parser.add_argument('--report-only', action='store_true', help='tables of the finished runs; start none')
+    parser.add_argument('--partial', action='store_true',
+                        help='with --report-only: also runs still under way or stopped, up to the time they reached')
     parser.add_argument('--json', help='write the summary here')
     parser.add_argument('--plot', help='write Delta V(t) per rung and material here (PNG or SVG)')
     args = parser.parse_args()
@@ -228,6 +247,8 @@ def main():
         if args.side:
             dx = args.side_rung
             for name, change in SIDE.items():
+                if args.sides and name not in args.sides.split(','):
+                    continue
                 spec = spec_for(material, dx, change.get('shell_ratio', args.shell_ratio),
                                 change.get('particles_per_radius', args.ppr), change.get('max_bins', args.max_bins))
                 spec['numerics'].update(change.get('numerics', {}))
@@ -242,7 +263,7 @@ def main():
     if args.report_only:  # tables of the finished runs; nothing is started
         for m, label, spec in jobs:
             folder = os.path.join(args.out, m, folder_name(label, spec))
-            if finished_with(folder, spec):
+            if finished_with(folder, spec) or (args.partial and os.path.exists(os.path.join(folder, 'run', 'history.h5.csv'))):
                 folders[(m, label)] = folder
         jobs = [job for job in jobs if (job[0], job[1]) in folders]
         missing = [m for m in materials for dx in rungs if (m, f'{dx:g}') not in folders]
@@ -282,7 +303,8 @@ def main():
         head += f' {"beta@" + t_last:>9} {"ejecta@" + t_last + " [kg]":>16} {"damaged@" + t_last:>12} {"crater D/d [m]":>14}'
         print(head)
         for label, r in rows.items():
-            line = f'{label:>18} {r["particles"]:>9} {r["steps"]:>6} {r["substeps"] or 0:>9} {r["wall_s"]:>8.0f}'
+            shown = label if r['status'] == 'finished' else f'{label} to {r["simulated_s"]:.3f} s'
+            line = f'{shown:>18} {r["particles"] or 0:>9} {r["steps"]:>6} {r.get("substeps") or 0:>9} {r["wall_s"]:>8.0f}'
             for t in times:
                 line += f' {fmt(r["at"][f"{t:g}"]["delta_v"]):>10}'
             last = r['at'][t_last]

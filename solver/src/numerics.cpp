@@ -11,6 +11,7 @@ NumericsConfig numerics_from_json(ConfigSection s) {
                                                                                             : DensityMode::continuity;
   n.cfl = s.number("cfl", n.cfl, 0.0, 1.0, false);
   n.max_dt_growth = s.number("max_dt_growth", n.max_dt_growth, 1.0, 10.0);
+  n.max_energy_growth = s.number("max_energy_growth", n.max_energy_growth, 1.0, 1e12, false);
   n.max_h_ratio = s.number("max_h_ratio", n.max_h_ratio, 1.0, 10.0, false);
   n.h_min = s.number("h_min_m", n.h_min, 0.0, 1e300);
   n.h_max = s.number("h_max_m", n.h_max, 0.0, 1e300, false);
@@ -51,6 +52,7 @@ nlohmann::json to_json(const NumericsConfig& n) {
           {"density", n.density == DensityMode::summation ? "summation" : "continuity"},
           {"cfl", n.cfl},
           {"max_dt_growth", n.max_dt_growth},
+          {"max_energy_growth", n.max_energy_growth},
           {"max_h_ratio", n.max_h_ratio},
           {"h_min_m", n.h_min},
           {"h_max_m", n.h_max},

@@ -155,6 +155,8 @@ void Simulation::plan_base_step() {
     local_min = std::min(local_min, allowed[i]);
     local_max = std::max(local_max, allowed[i]);
   }
+  // Every particle is synchronized here, at the end of the last base step.
+  if (step_ > 0) check_energy_growth();
   const double finest = domain_.min(local_min);
   const double coarsest = domain_.max(local_max);
   largest_dt_ = std::max(largest_dt_, finest);

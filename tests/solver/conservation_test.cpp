@@ -8,6 +8,7 @@
 #include <cmath>
 #include <iostream>
 #include <random>
+#include <string>
 
 using namespace deflect::solver;
 
@@ -90,4 +91,29 @@ TEST_CASE("kick-drift-kick is second order: energy error falls ~4x when dt halve
   CHECK(drift[0] < 1e-3);
   CHECK(ratio > 3.0);
   CHECK(ratio < 5.5);
+}
+
+TEST_CASE("a run whose total energy blows up stops with an error that says so", "[hydro][conservation]") {
+  auto simulation = make_random_gas(0.25);
+  simulation.initialise();
+  const double e0 = simulation.totals().total_energy();
+  for (int k = 0; k < 5; ++k) REQUIRE_NOTHROW(simulation.step());  // an honest run passes the check
+  const double honest = simulation.totals().total_energy();
+  // What a blow-up leaves behind: one particle with far more kinetic energy than the whole gas had.
+  auto& store = simulation.particles();
+  const double m = store.get<field::Mass>()[0];
+  const Vec3 kick(std::sqrt(2.0 * 3.0 * e0 / m), 0.0, 0.0);
+  store.get<field::Velocity>()[0] += kick;
+  store.get<field::VelocityHalf>()[0] += kick;
+  std::string message;
+  try {
+    for (int k = 0; k < 3; ++k) simulation.step();
+  } catch (const SimulationError& e) {
+    message = e.what();
+  }
+  std::cout << "energy check: honest run drifted " << std::abs(honest - e0) / e0 << " of E0 in 5 steps; after the kick: "
+            << message << "\n";
+  CHECK(std::abs(honest - e0) / e0 < 1e-3);
+  CHECK(message.find("energy blow-up") != std::string::npos);
+  CHECK(message.find("max_energy_growth") != std::string::npos);
 }

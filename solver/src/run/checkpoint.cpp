@@ -116,6 +116,7 @@ std::string write_checkpoint(const std::string& dir, const Simulation& simulatio
                               {{"time_s", clock.time},
                                {"dt_s", clock.dt},
                                {"largest_dt_s", clock.largest_dt},
+                               {"initial_energy_J", clock.initial_energy},
                                {"step", clock.step}}},
                              {"loop", content.loop},
                              {"spec", content.spec}}}};
@@ -161,7 +162,8 @@ LoadedCheckpoint read_checkpoint(const std::string& path, MPI_Comm comm) {
   const auto& record = attributes["config"]["checkpoint"];
   const auto& clock = record.at("clock");
   loaded.content.clock = {clock.at("time_s").get<double>(), clock.at("dt_s").get<double>(),
-                          clock.at("largest_dt_s").get<double>(), clock.at("step").get<long>()};
+                          clock.at("largest_dt_s").get<double>(), clock.at("step").get<long>(),
+                          clock.value("initial_energy_J", 0.0)};
   loaded.content.loop = record.value("loop", nlohmann::json::object());
   loaded.content.spec = record.value("spec", nlohmann::json::object());
   loaded.particle_count = attributes.at("particle_count").get<std::int64_t>();

@@ -75,6 +75,9 @@ struct NumericsConfig {
   double h_min = 0.0;                // [m]
   double h_max = 1e300;              // [m]
   double dt_collapse_ratio = 1e-9;   // dt below this fraction of the largest dt so far is a failure
+  // [1] total (kinetic + internal) energy above this multiple of its initial value is a failure:
+  // nothing in the equations adds energy, so growth means a numerical blow-up (docs/solver.md).
+  double max_energy_growth = 2.0;
   int rebalance_interval = 20;       // steps between re-partitions
   // [1] pair-search skin as a fraction of the kernel support: the pair list and the halo are
   // searched out to (1 + skin) extent max(h) and reused until a particle may have used up its

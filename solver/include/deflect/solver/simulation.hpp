@@ -55,6 +55,7 @@ struct ClockState {
   double dt = 0.0;          // [s] the next step's proposed dt (time bins: the last base step's length)
   double largest_dt = 0.0;  // [s] for the dt-collapse check
   long step = 0;
+  double initial_energy = 0.0;  // [J] total energy after initialise(), for the energy-growth check (0: unknown)
 };
 
 class Simulation {
@@ -70,7 +71,7 @@ class Simulation {
   /// role::restart as written at the end of a step (derivatives included), and `clock` the
   /// matching clock(). Partitions and re-evaluates the derived fields; no derivative evaluation.
   void resume(const ClockState& clock);
-  ClockState clock() const { return {time_, dt_, largest_dt_, step_}; }
+  ClockState clock() const { return {time_, dt_, largest_dt_, step_, initial_energy_}; }
   /// One kick–drift–kick step with one derivative evaluation; with time bins, one base step:
   /// every particle advances by it in its own power-of-two sub-steps, and all are synchronized
   /// at its end (docs/solver.md, "Time bins").
@@ -136,6 +137,8 @@ class Simulation {
   void kick_solid_state(double half_dt, SolidUpdate update);
   double stable_time_step() const;  // collective
   void check_state() const;         // collective; throws SimulationError
+  double total_energy() const;      // collective: sum of m (|v|^2/2 + u) over all particles [J]
+  void check_energy_growth() const; // collective; throws SimulationError past max_energy_growth
 
   Domain domain_;
   NumericsConfig numerics_;
@@ -156,6 +159,7 @@ class Simulation {
   double time_ = 0.0;
   double dt_ = 0.0;
   double largest_dt_ = 0.0;
+  double initial_energy_ = 0.0;  // [J]
   double next_stop_ = 1e300;
   long step_ = 0;
   // Time bins: which owned particles end their sub-step now, per material group too; the base
