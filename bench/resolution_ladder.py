@@ -174,6 +174,8 @@ def summarise(folder, times):
            'particle_updates': result.get('particle_updates'), 'wall_s': result['wall_time_s'],
            'simulated_s': result['metrics']['simulated_time_s'],
            'asteroid_mass_kg': result['metrics']['initial_asteroid_mass_kg'], 'at': {}}
+    k = names.index('total_energy')
+    row['energy_drift'] = max(abs(r[k] - data[0][k]) for r in data) / data[0][k]
     craters = {round(m['time_s'], 9): m for m in result.get('measurements', [])}
     final = result['metrics']
     for t in times:
@@ -300,7 +302,7 @@ def main():
         for t in times:
             head += f' {"dV@" + format(t, "g"):>10}'
         t_last = f'{times[-1]:g}'
-        head += f' {"beta@" + t_last:>9} {"ejecta@" + t_last + " [kg]":>16} {"damaged@" + t_last:>12} {"crater D/d [m]":>14}'
+        head += f' {"beta@" + t_last:>9} {"ejecta@" + t_last + " [kg]":>16} {"damaged@" + t_last:>12} {"crater D/d [m]":>14} {"E drift":>8}'
         print(head)
         for label, r in rows.items():
             shown = label if r['status'] == 'finished' else f'{label} to {r["simulated_s"]:.3f} s'
@@ -309,7 +311,8 @@ def main():
                 line += f' {fmt(r["at"][f"{t:g}"]["delta_v"]):>10}'
             last = r['at'][t_last]
             crater = f'{fmt(last["crater_diameter_m"], 3)}/{fmt(last["crater_depth_m"], 3)}'
-            line += f' {fmt(last["beta"]):>9} {fmt(last["ejecta_mass"]):>16} {fmt(last["damaged_mass_fraction"], 3):>12} {crater:>14}'
+            line += (f' {fmt(last["beta"]):>9} {fmt(last["ejecta_mass"]):>16} {fmt(last["damaged_mass_fraction"], 3):>12}'
+                     f' {crater:>14} {fmt(r["energy_drift"], 2):>8}')
             print(line)
         line = f'{"Richardson limit":>18} {"":>9} {"":>6} {"":>9} {"":>8}'
         for t in times:

@@ -32,8 +32,8 @@ TEST_CASE("shipped campaign configs load with their phases and bindings", "[camp
     CHECK_FALSE(config.phases.empty());
     ++campaigns;
   }
-  // demo, inverse_test, inverse_test_coarse, inverse_test_converged, dart_dimorphos, 4 ladder rungs
-  CHECK(campaigns >= 9);
+  // demo, inverse_test, inverse_test_coarse, dart_dimorphos, 4 ladder rungs
+  CHECK(campaigns >= 8);
 }
 
 namespace {
@@ -52,15 +52,14 @@ bool rung_may_change(const std::string& pointer) {
 
 }  // namespace
 
-TEST_CASE("the resolution ladder and the converged config are the coarse inverse test at other resolutions",
+TEST_CASE("the resolution ladder's rungs are the coarse inverse test at other resolutions",
           "[campaign][configs]") {
   const fs::path configs = fs::path(DEFLECT_SOURCE_DIR) / "configs";
   const auto coarse = solver::read_json_file((configs / "inverse_test_coarse.json").string());
   std::vector<fs::path> rungs;
   for (const auto& entry : fs::directory_iterator(configs / "ladder"))
     if (entry.path().extension() == ".json") rungs.push_back(entry.path());
-  rungs.push_back(configs / "inverse_test_converged.json");
-  CHECK(rungs.size() >= 5);
+  CHECK(rungs.size() >= 4);
   std::vector<double> spacings;
   for (const auto& path : rungs) {
     INFO(path.filename().string());

@@ -77,7 +77,7 @@ TEST_CASE("demo_tiny stopped at step 37 and restarted matches the uninterrupted 
 
 TEST_CASE("the shipped run specs parse", "[run][configs]") {
   for (const char* name : {"demo_tiny.json", "inverse_test.json", "inverse_test_coarse.json", "dart_dimorphos.json",
-                           "inverse_test_converged.json", "ladder/inverse_test_1m.json", "ladder/inverse_test_50cm.json",
+                           "ladder/inverse_test_1m.json", "ladder/inverse_test_50cm.json",
                            "ladder/inverse_test_25cm.json", "ladder/inverse_test_12.5cm.json"}) {
     INFO(name);
     const std::string path = config_dir + name;
