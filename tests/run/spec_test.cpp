@@ -78,3 +78,22 @@ TEST_CASE("campaign and truth and description and _keys are ignored and the dama
   CHECK(parsed.resolved().contains("campaign"));
   CHECK(parsed.controls.history_interval_s == Approx(2e-5));
 }
+
+TEST_CASE("a restart accepts a checkpoint written before a numerics key existed, and refuses a real change",
+          "[run][spec][restart]") {
+  nlohmann::json document = {{"problem", {{"type", "sphere_collision"}}}, {"controls", {{"t_end_s", 1e-3}}}};
+  const auto resolved = solver::run_spec_from_json(document, "spec.json", ".").resolved();
+  // What an older binary stored: the same numerics without the key added since (here the energy check).
+  nlohmann::json older = resolved;
+  REQUIRE(older["numerics"].contains("max_energy_growth"));
+  older["numerics"].erase("max_energy_growth");
+  CHECK(solver::restart_spec_difference(older, resolved, "ckpt.h5").empty());
+  CHECK(solver::restart_spec_difference(resolved, resolved, "ckpt.h5").empty());
+  // A value that differs is still refused, with its pointer.
+  nlohmann::json other = older;
+  other["numerics"]["cfl"] = 0.1;
+  CHECK(solver::restart_spec_difference(other, resolved, "ckpt.h5") == "/numerics/cfl");
+  nlohmann::json moved = resolved;
+  moved["problem"]["type"] = "sphere_plate";
+  CHECK(solver::restart_spec_difference(moved, resolved, "ckpt.h5") == "/problem/type");
+}

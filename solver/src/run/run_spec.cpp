@@ -108,4 +108,21 @@ RunSpec load_run_spec(const std::string& path) {
   return run_spec_from_json(document, path, base);
 }
 
+std::string restart_spec_difference(const nlohmann::json& checkpoint_spec, const nlohmann::json& resolved,
+                                    const std::string& checkpoint) {
+  nlohmann::json stored = checkpoint_spec.is_object() ? checkpoint_spec : nlohmann::json::object();
+  if (stored.contains("numerics")) {
+    ConfigSection root(stored, checkpoint, "");
+    stored["numerics"] = to_json(numerics_from_json(root.section("numerics")));
+  }
+  for (const char* section : {"problem", "impactor", "target", "numerics"}) {
+    const auto& before = stored.contains(section) ? stored[section] : nlohmann::json();
+    const auto& now = resolved.contains(section) ? resolved[section] : nlohmann::json();
+    if (before == now) continue;
+    const auto patch = nlohmann::json::diff(before, now);
+    return std::string("/") + section + (patch.empty() ? "" : patch[0].value("path", ""));
+  }
+  return "";
+}
+
 }  // namespace deflect::solver

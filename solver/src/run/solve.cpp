@@ -83,15 +83,10 @@ long next_index(double time, double interval) {
 // A restart continues the same physics: only "controls" (e.g. a longer t_end_s) may change.
 void check_restart_compatible(const nlohmann::json& checkpoint_spec, const nlohmann::json& resolved,
                               const std::string& spec_path, const std::string& checkpoint) {
-  for (const char* section : {"problem", "impactor", "target", "numerics"}) {
-    const auto& before = checkpoint_spec.contains(section) ? checkpoint_spec[section] : nlohmann::json();
-    const auto& now = resolved.contains(section) ? resolved[section] : nlohmann::json();
-    if (before == now) continue;
-    const auto patch = nlohmann::json::diff(before, now);
-    const std::string where = patch.empty() ? "" : patch[0].value("path", "");
-    throw ConfigError(spec_path + ": /" + section + where + ": differs from the spec stored in " + checkpoint +
+  const std::string where = restart_spec_difference(checkpoint_spec, resolved, checkpoint);
+  if (!where.empty())
+    throw ConfigError(spec_path + ": " + where + ": differs from the spec stored in " + checkpoint +
                       " (a restart continues the same run; only /controls may change)");
-  }
 }
 
 void remove_previous_outputs(const RunPaths& paths, bool keep_checkpoints) {

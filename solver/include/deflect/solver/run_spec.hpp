@@ -52,4 +52,11 @@ RunSpec run_spec_from_json(const nlohmann::json& document, const std::string& pa
 /// axis range a material refuses, is found before any run. Throws ConfigError.
 void check_run_spec_without_setup(const nlohmann::json& document, const std::string& path, const std::string& base_dir);
 
+/// The first JSON pointer at which a resolved spec differs from the spec stored in a checkpoint in
+/// the sections a restart must keep (problem, impactor, target, numerics); "" when it may continue.
+/// The stored numerics are resolved again with today's defaults first, so a numerics key added
+/// after the checkpoint was written (its default then) does not refuse the restart.
+std::string restart_spec_difference(const nlohmann::json& checkpoint_spec, const nlohmann::json& resolved,
+                                    const std::string& checkpoint);
+
 }  // namespace deflect::solver
