@@ -5,7 +5,8 @@ Runs the shipped rungs configs/ladder/inverse_test_{1m,50cm,25cm,12.5cm}.json (t
 configs/inverse_test_coarse.json: the paper's shape, impact point, impactor and physics, at 1, 0.5,
 0.25 and 0.125 m spacing at the impact point, a refinement ratio of 2; every rung with a resolved
 impactor of 93 particles, 3 per radius, and individual time steps) for two materials of the paper's
-search space; optional side runs (--side) change one choice at one rung (0.25 m): the shell
+search space (by default the three rungs that run on a workstation, 1 to 0.25 m; --rungs
+1,0.5,0.25,0.125 adds the cluster rung); optional side runs (--side) change one choice at one rung (0.25 m): the shell
 grading, the impactor's resolution, the flaw seed (the run-to-run noise), the kernel. Each run
 is one `deflect solve` on one core; `--jobs` runs that many at once. A run whose folder already holds
 a finished result of the same spec is not run again, so the ladder resumes where it stopped.
@@ -211,8 +212,9 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--deflect', default=os.path.join(ROOT, 'build', 'deflect'))
     parser.add_argument('--out', default=os.path.join(ROOT, 'bench-out', 'ladder'))
-    parser.add_argument('--rungs', help='spacings at the impact point [m], coarse to fine (default: those of '
-                        'configs/ladder/*.json; a spacing without its own config takes the coarsest one\'s)')
+    parser.add_argument('--rungs', help='spacings at the impact point [m], coarse to fine (default: 1,0.5,0.25, '
+                        'the rungs of configs/ladder/ that run on a workstation; a spacing without its own config '
+                        'takes the coarsest one\'s)')
     parser.add_argument('--shell-ratio', type=float,
                         help='one shell grading for every rung (default: each rung\'s own, refined with it)')
     parser.add_argument('--ppr', type=float, default=3.0, help='impactor particles per radius')
@@ -233,7 +235,9 @@ def main():
     args = parser.parse_args()
 
     ladder_configs = ladder_templates()
-    rungs = [float(x) for x in args.rungs.split(',')] if args.rungs else sorted(ladder_configs, reverse=True)
+    # The 12.5 cm rung (~7e5 particles, ~20 core-hours per 0.1 s) is a cluster job: only on request.
+    default_rungs = [dx for dx in sorted(ladder_configs, reverse=True) if dx >= 0.25]
+    rungs = [float(x) for x in args.rungs.split(',')] if args.rungs else default_rungs
     times = [float(x) for x in args.times.split(',') if float(x) <= args.t_end + 1e-12]
     materials = args.materials.split(',')
 
