@@ -234,7 +234,7 @@ void Simulation::initialise() {
   dt_ = stable_time_step();
   largest_dt_ = dt_;
   check_state();
-  initial_energy_ = total_energy();
+  initial_energy_ = totals().total_energy();
   if (numerics_.time_bins.max_bins > 0) open_first_base_step();
 }
 
@@ -252,7 +252,7 @@ void Simulation::resume(const ClockState& clock) {
   step_ = clock.step;
   check_state();
   // A checkpoint written before the check existed carries no initial energy: take the current one.
-  initial_energy_ = clock.initial_energy > 0.0 ? clock.initial_energy : total_energy();
+  initial_energy_ = clock.initial_energy > 0.0 ? clock.initial_energy : totals().total_energy();
 }
 
 void Simulation::step() {
@@ -339,20 +339,10 @@ void Simulation::step_global() {
   check_energy_growth();
 }
 
-double Simulation::total_energy() const {
-  const std::size_t n = store_.n_owned();
-  const auto& m = store_.get<field::Mass>();
-  const auto& v = store_.get<field::Velocity>();
-  const auto& u = store_.get<field::SpecificEnergy>();
-  double local = 0.0;
-  for (std::size_t i = 0; i < n; ++i) local += m[i] * (0.5 * v[i].squaredNorm() + u[i]);
-  return domain_.sum(local);
-}
-
 void Simulation::check_energy_growth() const {
   // Only a positive reference is a scale (a cold, resting start has none to grow from).
   if (!(initial_energy_ > 0.0)) return;
-  const double energy = total_energy();
+  const double energy = totals().total_energy();
   if (energy <= numerics_.max_energy_growth * initial_energy_) return;
   std::ostringstream message;
   message << "energy blow-up at step " << step_ << ", t = " << time_ << " s: the total energy " << energy

@@ -20,12 +20,11 @@ TEST_CASE("shipped campaign configs load with their phases and bindings", "[camp
   for (const char* folder : {"configs", "configs/ladder"})  // configs/paper holds the paper's record, not configs
     for (const auto& entry : fs::directory_iterator(fs::path(DEFLECT_SOURCE_DIR) / folder)) files.push_back(entry.path());
   for (const auto& path : files) {
-    const fs::directory_entry entry(path);
-    if (entry.path().extension() != ".json") continue;
-    const auto document = solver::read_json_file(entry.path().string());
+    if (path.extension() != ".json") continue;
+    const auto document = solver::read_json_file(path.string());
     if (!document.contains("campaign")) continue;
-    INFO(entry.path().filename().string());
-    const auto config = campaign::load_campaign_config(entry.path().string());
+    INFO(path.filename().string());
+    const auto config = campaign::load_campaign_config(path.string());
     CHECK(config.axis_names.size() == 7);
     CHECK(config.bindings.size() == 7);
     CHECK(config.tolerance_m_s > 0.0);
@@ -72,8 +71,7 @@ TEST_CASE("the resolution ladder's rungs are the coarse inverse test at other re
     // A resolved impactor on every rung (the coarse config's one particle is the gap this closes).
     CHECK(rung.at("impactor").at("particles_per_radius").get<double>() >= 3.0);
     CHECK(rung.at("numerics").at("time_bins").at("max_bins").get<int>() > 0);
-    if (path.parent_path().filename() == "ladder")
-      spacings.push_back(rung.at("problem").at("resolution").at("spacing_at_impact_m").get<double>());
+    spacings.push_back(rung.at("problem").at("resolution").at("spacing_at_impact_m").get<double>());
   }
   std::sort(spacings.begin(), spacings.end());
   REQUIRE(spacings.size() >= 4);

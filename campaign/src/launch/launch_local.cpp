@@ -159,17 +159,9 @@ class LocalLauncher final : public Launcher {
       throw std::runtime_error("cannot start '" + argv.front() + "': " + std::strerror(child_errno));
     }
 
-    JobRecord record;
-    record.launcher = name();
-    record.job_id = std::to_string(pid);
-    record.host = host_;
-    record.boot_id = boot_id_;
-    record.pid = pid;
+    JobRecord record = record_of(pid, request, log_path);
     if (const auto stat = read_process_stat(pid)) record.start_ticks = stat->start_ticks;
     record.submitted_unix_s = unix_now_s();
-    record.ranks = request.ranks;
-    record.run_dir = request.run_dir;
-    record.log_path = log_path;
     children_[pid] = std::nullopt;
     // Readable once the child exits, so wait_for_change wakes at once (Linux ≥ 5.3; else it sleeps).
     if (const long fd = ::syscall(SYS_pidfd_open, pid, 0); fd >= 0) exit_watch_[pid] = static_cast<int>(fd);
@@ -194,15 +186,7 @@ class LocalLauncher final : public Launcher {
     std::ifstream in(request.run_dir / pid_file_name(request.attempt));
     long pid = 0;
     if (!(in >> pid) || pid <= 0) return std::nullopt;
-    JobRecord record;
-    record.launcher = name();
-    record.job_id = std::to_string(pid);
-    record.host = host_;
-    record.boot_id = boot_id_;
-    record.pid = pid;
-    record.ranks = request.ranks;
-    record.run_dir = request.run_dir;
-    record.log_path = request.run_dir / log_file_name(request.attempt);
+    JobRecord record = record_of(pid, request, request.run_dir / log_file_name(request.attempt));
     // The start time is taken only from a process that is provably this job.
     if (const auto stat = read_process_stat(pid); stat && runs_this_job(pid, request.run_dir)) {
       record.start_ticks = stat->start_ticks;
@@ -318,6 +302,20 @@ class LocalLauncher final : public Launcher {
   }
 
  private:
+  // What submit and find_unrecorded both know of a job: who runs it, where, and its log.
+  JobRecord record_of(long pid, const JobRequest& request, const fs::path& log_path) const {
+    JobRecord record;
+    record.launcher = name();
+    record.job_id = std::to_string(pid);
+    record.host = host_;
+    record.boot_id = boot_id_;
+    record.pid = pid;
+    record.ranks = request.ranks;
+    record.run_dir = request.run_dir;
+    record.log_path = log_path;
+    return record;
+  }
+
   LauncherConfig config_;
   std::map<pid_t, int> exit_watch_;  // pidfds of running children
   std::string host_;

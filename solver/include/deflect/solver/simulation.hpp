@@ -137,7 +137,6 @@ class Simulation {
   void kick_solid_state(double half_dt, SolidUpdate update);
   double stable_time_step() const;  // collective
   void check_state() const;         // collective; throws SimulationError
-  double total_energy() const;      // collective: sum of m (|v|^2/2 + u) over all particles [J]
   void check_energy_growth() const; // collective; throws SimulationError past max_energy_growth
 
   Domain domain_;
