@@ -30,12 +30,12 @@ struct GradientSum {
 
 struct GasSum {
   Vec3 a = Vec3::Zero();
-  double du = 0.0, drho = 0.0, mu_max = 0.0;
+  double du = 0.0, drho = 0.0, kernel_density = 0.0;
   void merge(const GasSum& o) {
     a += o.a;
     du += o.du;
     drho += o.drho;
-    mu_max = std::max(mu_max, o.mu_max);
+    kernel_density += o.kernel_density;
   }
 };
 
@@ -110,7 +110,7 @@ PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const 
   auto& du = store.get<field::EnergyRate>();
   auto& drho = store.get<field::DensityRate>();
   auto& divv = store.get<field::VelocityDivergence>();
-  auto& mu_max = store.get<field::MaxViscousSignal>();
+  auto& kernel_density = store.get<field::KernelDensity>();
   const bool reconstruct = viscosity.reconstruction;
 
   // Each particle's side of its pairs, once per sweep (owned and ghosts).
@@ -139,17 +139,18 @@ PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const 
       const Vec3 grad_w = g.r_ij * W.gradient_factor(g.r, g.h_ij);  // grad_i W_ij
       const pair::GasPairTerms t = pair::gas_pair(si, sj, g.r_ij, g.r2, g.r, g.h_ij, grad_w, viscosity);
       if (exchange) exchange->record(g.k, -t.force_per_mass2, t.energy_i, t.energy_j);
+      const double w = W.value(g.r, g.h_ij);
       if (acc_i) {
         acc_i->a -= sj.m * t.force_per_mass2;
         acc_i->du += sj.m * t.energy_i;
         acc_i->drho += sj.m * t.work;
-        acc_i->mu_max = std::max(acc_i->mu_max, -t.mu);
+        acc_i->kernel_density += sj.m * w;
       }
       if (acc_j) {
         acc_j->a += si.m * t.force_per_mass2;
         acc_j->du += si.m * t.energy_j;
         acc_j->drho += si.m * t.work;
-        acc_j->mu_max = std::max(acc_j->mu_max, -t.mu);
+        acc_j->kernel_density += si.m * w;
       }
     }, active);
   });
@@ -158,7 +159,7 @@ PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const 
     a[i] = sums[i].a;
     du[i] = sums[i].du;
     drho[i] = sums[i].drho;
-    mu_max[i] = sums[i].mu_max;
+    kernel_density[i] = m[i] * kernel.value(0.0, h[i]) + sums[i].kernel_density;
     divv[i] = -drho[i] / rho[i];
   });
   return counts;

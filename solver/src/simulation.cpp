@@ -184,7 +184,13 @@ double Simulation::particle_time_step(std::size_t i) const {
   const auto& divv = store_.get<field::VelocityDivergence>();
   const auto& visc = numerics_.viscosity;
   double dt_i = 1e300;
-  const double signal = c[i] + 1.2 * (visc.linear * c[i] + visc.quadratic * h[i] * std::abs(std::min(0.0, divv[i])));
+  // A particle much lighter than its neighbours (an impactor particle in a coarse target) rings
+  // faster than its own sound speed says: the neighbours' masses enter its density rate and its
+  // pressure force, so its response scales with chi = (kernel-summed density) / (its density).
+  // Its sound speed is taken chi times larger; chi <= 1 elsewhere (a free surface), which keeps
+  // the ordinary limit (docs/solver.md, "Time step").
+  const double chi = std::max(1.0, store_.get<field::KernelDensity>()[i] / store_.get<field::Density>()[i]);
+  const double signal = chi * c[i] + 1.2 * (visc.linear * c[i] + visc.quadratic * h[i] * std::abs(std::min(0.0, divv[i])));
   if (signal > 0.0) dt_i = std::min(dt_i, h[i] / signal);
   const double accel = a[i].norm();
   if (accel > 0.0) dt_i = std::min(dt_i, std::sqrt(h[i] / accel));

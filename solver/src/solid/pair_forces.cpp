@@ -38,7 +38,7 @@ struct Empty {};
 template <bool Correct>
 struct SolidSum {
   Vec3 a = Vec3::Zero();
-  double du = 0.0, drho = 0.0, mu_max = 0.0;
+  double du = 0.0, drho = 0.0, kernel_density = 0.0;
   Matrix3 gradient = Matrix3::Zero();
   [[no_unique_address]] std::conditional_t<Correct, Matrix3, Empty> correction{};
   SolidSum() {
@@ -48,7 +48,7 @@ struct SolidSum {
     a += o.a;
     du += o.du;
     drho += o.drho;
-    mu_max = std::max(mu_max, o.mu_max);
+    kernel_density += o.kernel_density;
     gradient += o.gradient;
     if constexpr (Correct) correction += o.correction;
   }
@@ -65,12 +65,13 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
   const std::size_t n = store.n_owned();
   const auto& x = store.get<field::Position>();
   const auto& h = store.get<field::SmoothingLength>();
+  const auto& m = store.get<field::Mass>();
   const auto& rho = store.get<field::Density>();
   auto& a = store.get<field::Acceleration>();
   auto& du = store.get<field::EnergyRate>();
   auto& drho = store.get<field::DensityRate>();
   auto& divv = store.get<field::VelocityDivergence>();
-  auto& mu_max = store.get<field::MaxViscousSignal>();
+  auto& kernel_density = store.get<field::KernelDensity>();
   auto& grad_v = store.get<field::VelocityGradient>();
   const auto& visc = numerics.viscosity;
   const auto& as = numerics.artificial_stress;
@@ -95,11 +96,12 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
     }
     const pair::SolidPairTerms t = pair::solid_pair(si, sj, g.r_ij, g.r2, g.r, g.h_ij, grad_w, visc, R_i, R_j, weight);
     if (exchange) exchange->record(g.k, t.force_per_mass2, -t.energy_i, -t.energy_j);
+    const double w = W::value(g.r, g.h_ij);
     if (acc_i) {
       acc_i->a += sj.m * t.force_per_mass2;
       acc_i->du -= sj.m * t.energy_i;
       acc_i->drho += sj.m * t.work;
-      acc_i->mu_max = std::max(acc_i->mu_max, -t.mu);
+      acc_i->kernel_density += sj.m * w;
       pair::subtract_outer(acc_i->gradient, sj.volume, t.v_ij, grad_w);
       if constexpr (Correct) pair::subtract_outer(acc_i->correction, sj.volume, g.r_ij, grad_w);
     }
@@ -107,7 +109,7 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
       acc_j->a -= si.m * t.force_per_mass2;
       acc_j->du -= si.m * t.energy_j;
       acc_j->drho += si.m * t.work;
-      acc_j->mu_max = std::max(acc_j->mu_max, -t.mu);
+      acc_j->kernel_density += si.m * w;
       pair::subtract_outer(acc_j->gradient, si.volume, t.v_ij, grad_w);
       if constexpr (Correct) pair::subtract_outer(acc_j->correction, si.volume, g.r_ij, grad_w);
     }
@@ -118,7 +120,7 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
     a[i] = s.a;
     du[i] = s.du;
     drho[i] = s.drho;
-    mu_max[i] = s.mu_max;
+    kernel_density[i] = m[i] * W::value(0.0, h[i]) + s.kernel_density;
     divv[i] = -drho[i] / rho[i];
     // The raw sum equals (true gradient) M_i; undo M_i where it is well conditioned.
     if constexpr (Correct) {

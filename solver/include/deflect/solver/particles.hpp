@@ -58,7 +58,10 @@ DEFLECT_FIELD(EnergyRate, double, "specific_energy_rate", "W/kg", role::state);
 DEFLECT_FIELD(DensityRate, double, "density_rate", "kg/m^3/s", role::state);
 // Part of the state: a particle's own time step (time bins) is planned from it at the next step.
 DEFLECT_FIELD(VelocityDivergence, double, "velocity_divergence", "1/s", role::state | role::output);
-DEFLECT_FIELD(MaxViscousSignal, double, "max_viscous_mu", "m/s", 0u);
+// The kernel-summed density sum_j m_j W_ij (self included) next to the integrated one: their
+// ratio tells a particle much lighter than its neighbours, whose step must be shorter than its
+// own sound speed says (Simulation::particle_time_step). Derived each evaluation, not state.
+DEFLECT_FIELD(KernelDensity, double, "kernel_density", "kg/m^3", 0u);
 // Solid mechanics (used by the strength, damage and porosity packages; docs/solid.md).
 // Strength: the deviatoric stress S is integrated with the Jaumann rate like u and rho (its kick
 // state and rate travel with checkpoints); G, Y and c_l are derived each stage.
@@ -165,7 +168,7 @@ using ParticleStore = FieldStore<
     field::Position, field::Velocity, field::Mass, field::SmoothingLength, field::Density, field::SpecificEnergy,
     field::MaterialId, field::GlobalId, field::VelocityHalf, field::SpecificEnergyHalf, field::DensityHalf,
     field::Pressure, field::SoundSpeed, field::Acceleration, field::EnergyRate, field::DensityRate,
-    field::VelocityDivergence, field::MaxViscousSignal, field::DeviatoricStress, field::DeviatoricStressHalf,
+    field::VelocityDivergence, field::KernelDensity, field::DeviatoricStress, field::DeviatoricStressHalf,
     field::DeviatoricStressRate, field::PlasticStrain, field::ShearModulus, field::YieldStress,
     field::LongitudinalSoundSpeed, field::VelocityGradient, field::Damage, field::CrackFraction,
     field::CrackFractionHalf, field::CrackFractionRate, field::ActivationStrainTensor,
