@@ -9,6 +9,7 @@
 
 #include <nanoflann.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -86,6 +87,14 @@ TEST_CASE("lattice set-up in a box: counts and mass exact, fields consistent", "
     }
   }
   CHECK(impactor_mass == Approx(impactor.mass_kg).epsilon(1e-13));
+  // The particle mass ratio, from the built particles: every target particle weighs the same here.
+  double target_particle = 0.0, impactor_particle = 0.0;
+  for (std::size_t i = 0; i < store.n_owned(); ++i) (material[i] == 0 ? target_particle : impactor_particle) = m[i];
+  std::cout << "box lattice: target / impactor particle mass " << summary.target_to_impactor_particle_mass << "\n";
+  CHECK(summary.target_to_impactor_particle_mass == Approx(target_particle / impactor_particle).epsilon(1e-12));
+  const bool noted = std::any_of(summary.notes.begin(), summary.notes.end(),
+                                 [](const std::string& n) { return n.find("times heavier") != std::string::npos; });
+  CHECK(noted == (summary.target_to_impactor_particle_mass > 50.0));
 }
 
 TEST_CASE("shell candidates: spacing grows by the ratio per shell and cells partition space", "[impact][setup]") {
@@ -250,4 +259,18 @@ TEST_CASE("the paper's set-up: Itokawa at 276,386 m^3, impact point and coarse g
   CHECK(summary.target_particles > 20000);  // "a few 10^4"
   CHECK(summary.build_seconds < 1.0);
   CHECK(store.n_owned() == summary.target_particles + summary.impactor_particles);
+  // A 93-particle impactor in a 0.7 m target: the lightest (finest) target particles against an
+  // impactor particle, from the built store, and the set-up's warning above 50:1.
+  const auto& m = store.get<field::Mass>();
+  const auto& material = store.get<field::MaterialId>();
+  double finest_target = 1e300, impactor_particle = 0.0;
+  for (std::size_t i = 0; i < store.n_owned(); ++i) {
+    if (material[i] == 0) finest_target = std::min(finest_target, m[i]);
+    if (material[i] == 1) impactor_particle = m[i];
+  }
+  std::cout << "paper set-up: target / impactor particle mass " << summary.target_to_impactor_particle_mass << "\n";
+  CHECK(summary.target_to_impactor_particle_mass == Approx(finest_target / impactor_particle).epsilon(1e-9));
+  CHECK(summary.target_to_impactor_particle_mass > 50.0);
+  CHECK(std::any_of(summary.notes.begin(), summary.notes.end(),
+                    [](const std::string& n) { return n.find("times heavier") != std::string::npos; }));
 }

@@ -12,6 +12,9 @@ namespace deflect::solver::impact {
 
 namespace {
 
+// Measured on the resolution ladder: 44:1 (0.5 m) runs, 350:1 (1 m) blows a strong target up.
+constexpr double kMaxSafeParticleMassRatio = 50.0;
+
 std::uint64_t splitmix64(std::uint64_t& state) {
   std::uint64_t z = (state += 0x9e3779b97f4a7c15ull);
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
@@ -153,6 +156,13 @@ ParticleStore build_initial_particles(const ImpactSetup& setup, const TargetMate
                             std::to_string(summary.target_particles_per_impactor_radius) +
                             " target spacings per impactor radius");
   }
+  summary.target_to_impactor_particle_mass =
+      rho_bulk * std::pow(summary.min_spacing_m, 3) * mass_factor / (impactor.mass_kg / static_cast<double>(offsets.size()));
+  if (summary.target_to_impactor_particle_mass > kMaxSafeParticleMassRatio) {
+    summary.notes.push_back("the finest target particles are " + std::to_string(summary.target_to_impactor_particle_mass) +
+                            " times heavier than the impactor's (above ~50 a strong target's run can blow up: "
+                            "docs/impact.md, 'Resolution ladder')");
+  }
   if (impactor.particles_per_radius < 3.0) {
     summary.notes.push_back("impactor lattice at " + std::to_string(impactor.particles_per_radius) +
                             " particles per radius (" + std::to_string(offsets.size()) + " particles)");
@@ -232,6 +242,7 @@ nlohmann::json to_json(const SetupSummary& s) {
           {"impactor_lattice_spacing_m", s.impactor_lattice_spacing_m},
           {"impactor_particles_per_radius", s.impactor_particles_per_radius},
           {"target_particles_per_impactor_radius", s.target_particles_per_impactor_radius},
+          {"target_to_impactor_particle_mass", s.target_to_impactor_particle_mass},
           {"build_seconds", s.build_seconds},
           {"notes", s.notes}};
 }

@@ -46,6 +46,10 @@ struct SetupSummary {
   double impactor_lattice_spacing_m = 0.0;
   double impactor_particles_per_radius = 0.0;  // radius / lattice spacing
   double target_particles_per_impactor_radius = 0.0;  // radius / Delta_0
+  // The finest target particle's mass over an impactor particle's: far above ~50 a resolved
+  // impactor's particles get blown apart among the heavy target ones (docs/impact.md, "Resolution
+  // ladder" section 4), and the set-up says so in `notes`.
+  double target_to_impactor_particle_mass = 0.0;
   double build_seconds = 0.0;
   std::vector<std::string> notes;  // e.g. under-resolution accepted by allow_under_resolved
   double raw_mass_ratio() const { return raw_target_mass_kg / expected_target_mass_kg; }
