@@ -60,13 +60,28 @@ TEST_CASE("an in-process campaign finds runs in the target window and stops hope
   CHECK(summary.failed == 0);
   CHECK(summary.runs == summary.finished + summary.stopped_early);
   CHECK(summary.stopped_early > 0);
-  CHECK(summary.simulated_time_saved_s > 0.5 * summary.stopped_early);  // each stops by t = 0.5 s of 1 s
+  // Where a run actually stops depends on when the monitor's signal arrives (wall time, load), so
+  // the bound is on what the rule decided, a function of the stored history rows only: each verdict
+  // by t = 0.5 s of 1 s (read back from the stored reason, below). The summary's saving is >= 0.
+  CHECK(summary.simulated_time_saved_s > 0.0);
   CHECK(summary.successes > 0);
   CHECK(log.str().find("\"event\":\"scan_planned\"") != std::string::npos);
 
   const auto config = load_campaign_config((dir / "campaign.json").string());
   auto store = deflect::db::Store::open(db.string(), {.read_only = true});
   const auto campaign = store.only_campaign();
+  double decided_saving_s = 0.0;  // sum over stopped runs of (t_end - the verdict's prefix time)
+  for (const auto& run : store.runs(campaign.id)) {
+    if (run.state != deflect::db::RunState::stopped_early) continue;
+    const std::string tag = "early stop at t = ";
+    const auto at = run.reason.find(tag);
+    REQUIRE(at != std::string::npos);
+    const double t_end = deflect::test::read_json(fs::path(run.run_dir) / "run.json").at("controls").at("t_end_s").get<double>();
+    decided_saving_s += t_end - std::stod(run.reason.substr(at + tag.size()));
+  }
+  std::cout << "early stop: verdicts saved " << decided_saving_s << " s of simulated time over " << summary.stopped_early
+            << " runs (the runs' actual stops: " << summary.simulated_time_saved_s << " s)\n";
+  CHECK(decided_saving_s > 0.5 * summary.stopped_early);
 
   // One success rule (outcome.hpp): the scan loop's summary and events, query, status and report agree.
   std::size_t success_events = 0;
