@@ -289,7 +289,7 @@ def main():
 
     summary = {'rungs_m': rungs, 'shell_ratio': args.shell_ratio, 'impactor_particles_per_radius': args.ppr,
                'max_bins': args.max_bins, 't_end_s': args.t_end, 'times_s': times, 'materials': {}}
-    ratio = rungs[-2] / rungs[-1]
+    ratio = rungs[-2] / rungs[-1] if len(rungs) > 1 else 2.0  # one rung alone: no extrapolation below
     trusted = {}
     for material in materials:
         labels = [f'{dx:g}' for dx in rungs] + [label for m, label, _ in jobs if m == material and ':' in label]
@@ -345,6 +345,8 @@ def main():
                 print(f'     {dx:>6g} m: {100 * error:+6.1f} %   ({cost:.0f} s wall per 0.1 s simulated on one core)')
                 if abs(error) <= args.tolerance and material not in trusted:
                     trusted[material] = dx
+        elif sum(r['at'][t_last]['delta_v'] is not None for r in ladder) < 3:
+            print(f'   dV({t_last} s): fewer than three rungs reached it, no Richardson limit')
         else:
             print(f'   dV({t_last} s): the three finest rungs are not monotone, no Richardson limit')
     if len(trusted) == len(materials):
