@@ -289,7 +289,7 @@ def main():
 
     summary = {'rungs_m': rungs, 'shell_ratio': args.shell_ratio, 'impactor_particles_per_radius': args.ppr,
                'max_bins': args.max_bins, 't_end_s': args.t_end, 'times_s': times, 'materials': {}}
-    ratio = rungs[-2] / rungs[-1] if len(rungs) > 1 else 2.0  # one rung alone: no extrapolation below
+    ratio = rungs[-2] / rungs[-1] if len(rungs) > 1 else None  # richardson() needs three rungs anyway
     trusted = {}
     for material in materials:
         labels = [f'{dx:g}' for dx in rungs] + [label for m, label, _ in jobs if m == material and ':' in label]

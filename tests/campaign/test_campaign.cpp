@@ -61,8 +61,8 @@ TEST_CASE("an in-process campaign finds runs in the target window and stops hope
   CHECK(summary.runs == summary.finished + summary.stopped_early);
   CHECK(summary.stopped_early > 0);
   // Where a run actually stops depends on when the monitor's signal arrives (wall time, load), so
-  // the bound is on what the rule decided, a function of the stored history rows only: each verdict
-  // by t = 0.5 s of 1 s (read back from the stored reason, below). The summary's saving is >= 0.
+  // the bound is on what the rule decided, a function of the stored history rows only: verdicts by
+  // t = 0.5 s of 1 s on average (read back from the stored reasons, below). The actual saving is > 0.
   CHECK(summary.simulated_time_saved_s > 0.0);
   CHECK(summary.successes > 0);
   CHECK(log.str().find("\"event\":\"scan_planned\"") != std::string::npos);

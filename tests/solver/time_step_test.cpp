@@ -21,7 +21,7 @@ constexpr int kSide = 8;  // 8^3 lattice in a periodic unit box
 
 /// A barotropic medium at rest and at zero pressure (linear EOS, rho0 1, c0 1), with its middle
 /// particle replaced by one `mass_ratio` times lighter at `density_ratio` times lower density (its
-/// own material: zero pressure there too), set moving at a tenth of the sound speed. Its density
+/// own material: zero pressure there too), set moving at about a tenth of the sound speed. Its density
 /// rate carries its neighbours' masses, so it rings in its cavity at ~chi c0 / h.
 Simulation make_light_particle_in_heavy_medium(double mass_ratio, double density_ratio, int max_bins) {
   const double dx = 1.0 / kSide;
@@ -76,8 +76,7 @@ TEST_CASE("a light particle among heavy ones keeps a stable step: energy is cons
     }();
     const double chi = simulation.particles().get<field::KernelDensity>()[light] /
                        simulation.particles().get<field::Density>()[light];
-    // The gas's sound-crossing time of one spacing is ~0.12; 0.5 covers ~20 of the light particle's
-    // ring periods.
+    // t = 0.5 is four sound-crossing times of one spacing (0.125 at c0 = 1).
     std::string failure;
     try {
       simulation.advance_to(0.5);
@@ -91,6 +90,6 @@ TEST_CASE("a light particle among heavy ones keeps a stable step: energy is cons
     CHECK(chi > 10.0);
     CHECK(failure.empty());
     CHECK(drift < 1e-4);
-    CHECK(speed < 1.0);  // below the sound speed it started at a tenth of
+    CHECK(speed < 1.0);  // it started at ~0.11 c0: not thrown out
   }
 }

@@ -12,7 +12,7 @@ namespace deflect::solver::impact {
 
 namespace {
 
-// Measured on the resolution ladder: 44:1 (0.5 m) runs, 350:1 (1 m) blows a strong target up.
+// Measured on the resolution ladder (strong-dense target): 45:1 (0.5 m) runs, 362:1 (1 m) blows up.
 constexpr double kMaxSafeParticleMassRatio = 50.0;
 
 std::uint64_t splitmix64(std::uint64_t& state) {
@@ -160,8 +160,8 @@ ParticleStore build_initial_particles(const ImpactSetup& setup, const TargetMate
       rho_bulk * std::pow(summary.min_spacing_m, 3) * mass_factor / (impactor.mass_kg / static_cast<double>(offsets.size()));
   if (summary.target_to_impactor_particle_mass > kMaxSafeParticleMassRatio) {
     summary.notes.push_back("the finest target particles are " + std::to_string(summary.target_to_impactor_particle_mass) +
-                            " times heavier than the impactor's (above ~50 a strong target's run can blow up: "
-                            "docs/impact.md, 'Resolution ladder')");
+                            " times heavier than the impactor's (above ~" + std::to_string(static_cast<int>(kMaxSafeParticleMassRatio)) +
+                            " a strong target's run can blow up: docs/impact.md, 'Resolution ladder')");
   }
   if (impactor.particles_per_radius < 3.0) {
     summary.notes.push_back("impactor lattice at " + std::to_string(impactor.particles_per_radius) +
