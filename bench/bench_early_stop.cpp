@@ -6,8 +6,11 @@
 // would have misjudged (successes and undecided runs stopped). Reading a run to its end is what
 // makes the misclassification count exact.
 //
-//   build/bench/bench_early_stop DB.sqlite [DB2.sqlite ...]   (BENCH_WIDENINGS=1: also widenings 0, 0.25, 1;
-//                                                             BENCH_VERBOSE=1: the last scan's band)
+//   build/bench/bench_early_stop DB.sqlite [DB2.sqlite ...]   (BENCH_WIDENINGS=1: also widenings 0, 0.25, 1,
+//                                                             and learning from earlier scans only;
+//                                                             BENCH_VERBOSE=1: the last scan's models;
+//                                                             BENCH_MIN_ROWS, BENCH_MIN_RUNS, BENCH_WIDENING:
+//                                                             replay another rule than the stored config's)
 #include "deflect/campaign/config.hpp"
 #include "deflect/campaign/monitor.hpp"
 #include "deflect/campaign/outcome.hpp"
@@ -47,28 +50,31 @@ Tally replay(const db::Store& store, const db::CampaignRecord& record, campaign:
   std::erase_if(scans, [](const db::ScanRecord& s) { return s.kind == "rerun"; });
   const auto runs = store.runs(record.id);
   std::map<std::int64_t, campaign::RunJudgement> judged;
-  std::map<std::int64_t, std::vector<campaign::PrefixRatio>> ratios;
+  std::map<std::int64_t, std::optional<campaign::CalibrationRun>> lessons;
   for (const auto& run : runs) {
     judged[run.id] = campaign::judge_run(record, run, store.metrics(run.id), store.fit(run.id, "delta_v"), store.fit(run.id, "beta"));
     const auto& j = judged[run.id];
     if (run.state == db::RunState::finished)
-      ratios[run.id] = campaign::prefix_ratios(campaign::history_from_samples(store.history(run.id)),
-                                               j.delta_v.basis == campaign::DeltaVBasis::extrapolated ? j.delta_v.value : std::nullopt,
-                                               config.early_stop);
+      lessons[run.id] = campaign::calibration_run(campaign::history_from_samples(store.history(run.id)),
+                                                  j.delta_v.basis == campaign::DeltaVBasis::extrapolated ? j.delta_v.value : std::nullopt,
+                                                  config.early_stop);
   }
+  const int lag = config.early_stop.learn_within_scan ? campaign::concurrent_runs_of(config) : 0;
   Tally tally;
   for (std::size_t order = 0; order < scans.size(); ++order) {
-    const auto learned = campaign::runs_learned_by(order, scans, runs, campaign::overlap_runs_of(config));
-    std::vector<std::vector<campaign::PrefixRatio>> set;
-    for (const auto id : learned)
-      if (ratios.count(id)) set.push_back(ratios.at(id));
-    const auto calibration = campaign::calibrate_prefixes(set, config.early_stop);
-    if (std::getenv("BENCH_VERBOSE") && config.early_stop.calibrated && order + 1 == scans.size()) {
-      std::printf("  band of the last scan (%d finished runs): rows [low, high] runs\n", calibration.runs);
-      for (const auto& [rows, b] : calibration.by_rows) std::printf("    %3zu [%.3f, %.3f] %d\n", rows, b.low, b.high, b.runs);
-    }
     for (const auto& run : runs) {
       if (run.scan_id != scans[order].id || run.rerun_of || run.state != db::RunState::finished) continue;
+      // the same set the campaign's monitor uses for this run
+      std::vector<campaign::CalibrationRun> set;
+      for (const auto id : campaign::runs_calibrating(run, scans, runs, campaign::overlap_runs_of(config), lag))
+        if (lessons.count(id) && lessons.at(id)) set.push_back(*lessons.at(id));
+      const auto calibration = campaign::calibrate_prefixes(set, config.early_stop);
+      if (std::getenv("BENCH_VERBOSE") && config.early_stop.calibrated && order + 1 == scans.size()) {
+        std::printf("  run %lld: %d finished runs teach it; rows [residual low, high] runs:", static_cast<long long>(run.id),
+                    calibration.runs);
+        for (const auto& [rows, m] : calibration.by_rows) std::printf(" %zu [%.3f, %.3f] %d;", rows, m.residual_low, m.residual_high, m.runs);
+        std::printf("\n");
+      }
       const auto& j = judged.at(run.id);
       const auto verdict = campaign::early_stop_verdict(campaign::history_from_samples(store.history(run.id)), config,
                                                         config.early_stop.calibrated ? &calibration : nullptr);
@@ -81,6 +87,11 @@ Tally replay(const db::Store& store, const db::CampaignRecord& record, campaign:
           tally.saved_on_misses_s += saved;
           break;
         case campaign::Verdict::success:
+          if (verdict)  // the misjudgements are what a reader of the figures needs to see
+            std::printf("  success stopped: run %lld (scan %zu), %d finished runs teaching, at t = %g s: [%g, %g] m/s%s; "
+                        "its dV_inf %g m/s\n",
+                        static_cast<long long>(run.id), order + 1, calibration.runs, verdict->decision_time_s, verdict->forecast_low_m_s,
+                        verdict->forecast_high_m_s, verdict->calibrated ? " (calibrated)" : " (sigma)", j.delta_v.value.value_or(0.0));
           ++tally.successes;
           tally.successes_stopped += verdict ? 1 : 0;
           tally.saved_elsewhere_s += saved;
@@ -108,6 +119,9 @@ int main(int argc, char** argv) {
     const auto store = db::Store::open(argv[a], {.read_only = true});
     const auto record = store.only_campaign();
     auto config = campaign::campaign_config_from_json(record.config, record.config_path);
+    if (const char* rows = std::getenv("BENCH_MIN_ROWS")) config.early_stop.min_rows = std::atoi(rows);  // replay another rule
+    if (const char* n = std::getenv("BENCH_MIN_RUNS")) config.early_stop.calibration_min_runs = std::atoi(n);
+    if (const char* w = std::getenv("BENCH_WIDENING")) config.early_stop.calibration_widening = std::atof(w);
     std::printf("%s (campaign %s): early_stop min_rows %d, check_every_rows %d, margin_sigma %g, "
                 "min_simulated_time_s %g, calibration_min_runs %d, widening %g\n",
                 argv[a], record.name.c_str(), config.early_stop.min_rows, config.early_stop.check_every_rows,
@@ -125,6 +139,9 @@ int main(int argc, char** argv) {
         std::snprintf(label, sizeof label, "  calibrated, widening %.2f:", widening);
         replay(store, record, variant).print(label);
       }
+      auto earlier_scans_only = config;
+      earlier_scans_only.early_stop.learn_within_scan = false;
+      replay(store, record, earlier_scans_only).print("  calibrated, earlier scans only:");
     }
     config.early_stop.calibrated = false;
     const auto sigma = replay(store, record, config);

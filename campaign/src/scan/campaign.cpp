@@ -161,36 +161,29 @@ const RunJudgement& CampaignRunner::judgement_of(const db::RunRecord& run) {
              judge_run(campaign_, run, store_.metrics(run.id), store_.fit(run.id, "delta_v"), store_.fit(run.id, "beta"));
 }
 
-const PrefixCalibration* CampaignRunner::calibration_for(const db::RunRecord& run) {
-  if (run.rerun_of || !config_.early_stop.enabled || !config_.early_stop.calibrated) return nullptr;
-  if (const auto it = calibrations_.find(run.scan_id); it != calibrations_.end()) return &it->second;
-  const auto scans = search_scans();
-  std::size_t order = scans.size();
-  for (std::size_t s = 0; s < scans.size(); ++s)
-    if (scans[s].id == run.scan_id) order = s;
-  if (order == scans.size()) return nullptr;
+CampaignRunner::CalibrationLookup CampaignRunner::calibration_for(const db::RunRecord& run) {
+  if (run.rerun_of || !config_.early_stop.enabled || !config_.early_stop.calibrated) return {};
+  if (const auto it = calibrations_.find(run.id); it != calibrations_.end()) return {&it->second, false};
   const auto runs = store_.runs(campaign_.id);
-  const auto learned = runs_learned_by(order, scans, runs, overlap_runs_);
-  std::vector<std::vector<PrefixRatio>> ratios;
+  const int lag = config_.early_stop.learn_within_scan ? concurrent_runs_of(config_) : 0;
+  const auto calibrating = runs_calibrating(run, search_scans(), runs, overlap_runs_, lag);
+  std::vector<CalibrationRun> lessons;
   for (const auto& other : runs) {
+    if (!calibrating.count(other.id)) continue;
+    // A verdict waits until every run it learns from has settled: it is then the same whenever it is given.
+    if (!is_settled(other)) return {nullptr, true};
     // Only runs that went to t_end teach what a prefix misses; their ΔV∞ must be trustworthy.
-    if (!learned.count(other.id) || other.state != db::RunState::finished) continue;
-    auto cached = prefix_ratios_.find(other.id);
-    if (cached == prefix_ratios_.end()) {
+    if (other.state != db::RunState::finished) continue;
+    auto cached = calibration_runs_.find(other.id);
+    if (cached == calibration_runs_.end()) {
       const auto& judgement = judgement_of(other);
-      const auto history = history_from_samples(store_.history(other.id));
       const auto final_value = judgement.delta_v.basis == DeltaVBasis::extrapolated ? judgement.delta_v.value : std::nullopt;
-      std::vector<PrefixRatio> values;
-      try {
-        values = prefix_ratios(history, final_value, config_.early_stop);
-      } catch (const std::invalid_argument&) {
-        // a stored history the fit refuses (non-increasing times): it teaches nothing
-      }
-      cached = prefix_ratios_.emplace(other.id, std::move(values)).first;
+      cached = calibration_runs_.emplace(other.id, calibration_run(history_from_samples(store_.history(other.id)), final_value,
+                                                                   config_.early_stop)).first;
     }
-    ratios.push_back(cached->second);
+    if (cached->second) lessons.push_back(*cached->second);
   }
-  return &(calibrations_[run.scan_id] = calibrate_prefixes(ratios, config_.early_stop));
+  return {&(calibrations_[run.id] = calibrate_prefixes(lessons, config_.early_stop)), false};
 }
 
 std::vector<db::ScanRecord> CampaignRunner::search_scans() const {

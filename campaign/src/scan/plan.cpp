@@ -202,11 +202,12 @@ ScanPlan plan_scan(const CampaignConfig& config, const ScanPosition& position, c
   return plan;
 }
 
-int overlap_runs_of(const CampaignConfig& config) {
-  if (!config.overlap_scans) return 0;
+int concurrent_runs_of(const CampaignConfig& config) {
   const int per_run = std::max(1, config.launcher.ranks_per_run * config.launcher.threads_per_rank);
   return std::max(1, config.launcher.cores / per_run);
 }
+
+int overlap_runs_of(const CampaignConfig& config) { return config.overlap_scans ? concurrent_runs_of(config) : 0; }
 
 std::set<std::int64_t> runs_learned_by(std::size_t scan_order, const std::vector<db::ScanRecord>& search_scans,
                                        const std::vector<db::RunRecord>& runs, int overlap_runs) {
@@ -223,6 +224,25 @@ std::set<std::int64_t> runs_learned_by(std::size_t scan_order, const std::vector
   int left_out = 0;
   for (auto it = previous.rbegin(); it != previous.rend() && left_out < overlap_runs; ++it, ++left_out) learned.erase(*it);
   return learned;
+}
+
+std::set<std::int64_t> runs_calibrating(const db::RunRecord& run, const std::vector<db::ScanRecord>& search_scans,
+                                        const std::vector<db::RunRecord>& runs, int overlap_runs, int within_scan_lag) {
+  if (run.rerun_of) return {};
+  std::size_t order = search_scans.size();
+  for (std::size_t s = 0; s < search_scans.size(); ++s)
+    if (search_scans[s].id == run.scan_id) order = s;
+  if (order == search_scans.size()) return {};
+  auto set = runs_learned_by(order, search_scans, runs, overlap_runs);
+  if (within_scan_lag <= 0) return set;
+  std::vector<std::int64_t> own;  // the scan's runs in plan order, up to `run`
+  for (const auto& other : runs)
+    if (other.scan_id == run.scan_id && !other.rerun_of && other.id < run.id) own.push_back(other.id);
+  std::sort(own.begin(), own.end());
+  const auto lag = static_cast<std::size_t>(within_scan_lag);
+  // the run's place is own.size(); the ones at places < own.size() − lag + 1 were planned lag or more before
+  for (std::size_t k = 0; k + lag <= own.size(); ++k) set.insert(own[k]);
+  return set;
 }
 
 }  // namespace deflect::campaign

@@ -172,7 +172,12 @@ void CampaignRunner::ingest(const db::RunRecord& run, const nlohmann::json& resu
   }
   std::optional<EarlyStopVerdict> verdict;
   // Re-runs are a comparison: they need their full ΔV∞ wherever it lies, so no early stop.
-  if (history && status != "failed" && !run.rerun_of) verdict = early_stop_verdict(*history, config_, calibration_for(run));
+  if (history && status != "failed" && !run.rerun_of) {
+    const auto calibration = calibration_for(run);
+    // Its verdict waits for the runs it learns from; the ended job holds no slot meanwhile.
+    if (calibration.pending) return;
+    verdict = early_stop_verdict(*history, config_, calibration.calibration);
+  }
   if (status == "stopped" && !verdict) {
     handle_lost(run, "it was stopped from outside the campaign; continuing from its checkpoint", true);
     return;
@@ -201,7 +206,17 @@ void CampaignRunner::ingest(const db::RunRecord& run, const nlohmann::json& resu
     outcome.reason = verdict->describe(config_) + "; simulated " + number_text(simulated) + " s of " +
                      number_text(t_end_s()) + " s, saving " + number_text(saved) + " s" +
                      (status == "finished" ? " (the run had ended before the stop took effect)" : "");
-    outcome.fits.push_back(fit_record(verdict->fit, "delta_v"));
+    auto dv_fit = fit_record(verdict->fit, "delta_v");
+    if (verdict->calibrated) {
+      // The curve stays the prefix fit's; its ΔV∞ is the forecast the verdict rests on (the prefix
+      // fit alone is biased wherever ΔV(t) still grows, and may be untrustworthy this early).
+      dv_fit.asymptote = verdict->delta_v_inf_m_s;
+      dv_fit.asymptote_stderr = verdict->delta_v_inf_stderr_m_s;
+      dv_fit.trustworthy = true;
+      dv_fit.problems.push_back("asymptote replaced by the calibrated forecast from the prefix's shape (the prefix fit's own: " +
+                                number_text(verdict->prefix_delta_v_inf_m_s) + " m/s)");
+    }
+    outcome.fits.push_back(dv_fit);
     if (auto beta = fit_quantity(history->time_s, history->beta, verdict->decision_rows, "beta")) {
       outcome.fits.push_back(*beta);
       metrics.beta_inf = beta->asymptote;
@@ -273,7 +288,11 @@ void CampaignRunner::monitor(const db::RunRecord& run, const JobRecord& job) {
     watch.last_history_write = now;
   }
   if (run.rerun_of) return;  // re-runs are never stopped early (see ingest)
-  if (!watch.verdict) watch.verdict = evaluate_early_stop(*history, config_, watch.evaluated_rows, calibration_for(run));
+  if (!watch.verdict) {
+    const auto calibration = calibration_for(run);
+    if (calibration.pending) return;  // judged from the first prefix on once its teachers have settled
+    watch.verdict = evaluate_early_stop(*history, config_, watch.evaluated_rows, calibration.calibration);
+  }
   if (!watch.verdict) return;
   if (!watch.stop_requested || now - watch.stop_sent > std::chrono::seconds(120)) {
     launcher_for(job.launcher).stop(job);

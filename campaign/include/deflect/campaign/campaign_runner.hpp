@@ -50,9 +50,14 @@ class CampaignRunner {
   [[nodiscard]] const RunJudgement& judgement_of(const db::RunRecord& run);
   /// Its best ΔV: what the surrogate learns from.
   [[nodiscard]] std::optional<double> outcome_of(const db::RunRecord& run) { return judgement_of(run).delta_v.value; }
-  /// The early-stop calibration of a search run: from the finished runs its scan learned from
-  /// (nullptr for re-runs or when calibration is off).
-  [[nodiscard]] const PrefixCalibration* calibration_for(const db::RunRecord& run);
+  /// The early-stop calibration of a search run: from the finished runs of plan.hpp
+  /// `runs_calibrating` (calibration nullptr for re-runs or when calibration is off; pending while
+  /// one of those runs has not settled, and then the run gets no verdict yet).
+  struct CalibrationLookup {
+    const PrefixCalibration* calibration = nullptr;
+    bool pending = false;
+  };
+  [[nodiscard]] CalibrationLookup calibration_for(const db::RunRecord& run);
   /// The scans the search planned (re-run scans, kind "rerun", left out).
   [[nodiscard]] std::vector<db::ScanRecord> search_scans() const;
   /// The config a run's spec is made from: the campaign's, or its re-run phase's (overrides applied).
@@ -81,8 +86,8 @@ class CampaignRunner {
   std::map<std::int64_t, CampaignConfig> rerun_configs_;  // re-run scan id → its phase's config
   // ΔV∞ the surrogate learns from each settled run (final rows are immutable, so this never goes stale).
   std::map<std::int64_t, RunJudgement> outcomes_;
-  std::map<std::int64_t, PrefixCalibration> calibrations_;           // by scan id
-  std::map<std::int64_t, std::vector<PrefixRatio>> prefix_ratios_;  // by finished run id
+  std::map<std::int64_t, PrefixCalibration> calibrations_;                    // by judged run id
+  std::map<std::int64_t, std::optional<CalibrationRun>> calibration_runs_;  // by finished run id
   int overlap_runs_ = 0;  // runs of the previous scan a scan does not wait for (docs/campaign.md "Planning")
   std::set<std::int64_t> lost_waiting_;              // lost runs waiting for a free launcher slot
   std::unique_ptr<ProgressReporter> progress_;

@@ -53,11 +53,13 @@ struct EarlyStopConfig {
   double min_simulated_time_s = 0.0;    // [s] no verdict before this simulated time
   int check_every_rows = 4;             // [1] the rule is evaluated on history prefixes of k·this rows
   int min_rows = 8;                     // [1] no verdict on fewer history rows
-  // Calibrated verdicts (docs/campaign.md "Early stop"): the prefix fit's ΔV∞ is scaled by the
-  // ratios final ΔV∞ / prefix ΔV∞ that the campaign's own finished runs showed at the same prefix.
+  // Calibrated verdicts (docs/campaign.md "Early stop"): ΔV∞ is forecast from the prefix's shape by
+  // a regression on the campaign's own finished runs at the same prefix length, with the spread of
+  // its leave-one-out errors as the interval.
   bool calibrated = true;
   int calibration_min_runs = 8;         // [1] finished runs a prefix length needs before it is trusted
-  double calibration_widening = 0.5;    // [1] the ratio band is widened by this × its width on each side
+  double calibration_widening = 0.5;    // [1] the error band is widened by this × its width on each side
+  bool learn_within_scan = true;        // also learn from the own scan's runs planned earlier (see plan.hpp)
 };
 
 struct CampaignConfig {

@@ -50,8 +50,10 @@ struct ScanPlan {
 [[nodiscard]] ScanPlan plan_scan(const CampaignConfig& config, const ScanPosition& position,
                                  const std::vector<KnownRun>& known, int max_new_runs = -1);
 
+/// How many runs go at once: launcher cores / (ranks × threads per run), at least 1.
+[[nodiscard]] int concurrent_runs_of(const CampaignConfig& config);
 /// How many runs of the previous scan a scan does not wait for (docs/campaign.md "Planning"):
-/// launcher cores / (ranks × threads per run) with overlap_scans, else 0.
+/// concurrent_runs_of with overlap_scans, else 0.
 [[nodiscard]] int overlap_runs_of(const CampaignConfig& config);
 
 /// Ids of the search runs that the search scan numbered `scan_order` (0-based among the search
@@ -60,5 +62,14 @@ struct ScanPlan {
 /// calibration of that scan's runs uses the same set.
 [[nodiscard]] std::set<std::int64_t> runs_learned_by(std::size_t scan_order, const std::vector<db::ScanRecord>& search_scans,
                                                      const std::vector<db::RunRecord>& runs, int overlap_runs);
+
+/// Ids of the runs whose finished histories calibrate the early stop of `run` (docs/campaign.md
+/// "Early stop"): those its scan learned from (runs_learned_by) and, with `within_scan_lag` > 0,
+/// the runs of its own scan planned at least `within_scan_lag` places before it (by id). The set is
+/// fixed by the plan, not by what has finished, so its verdicts replay; a run whose set has not
+/// settled yet waits for its verdict. Empty for re-runs.
+[[nodiscard]] std::set<std::int64_t> runs_calibrating(const db::RunRecord& run, const std::vector<db::ScanRecord>& search_scans,
+                                                      const std::vector<db::RunRecord>& runs, int overlap_runs,
+                                                      int within_scan_lag);
 
 }  // namespace deflect::campaign
