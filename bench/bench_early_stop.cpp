@@ -21,6 +21,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <map>
+#include <set>
 #include <string>
 
 using namespace deflect;
@@ -61,13 +62,16 @@ Tally replay(const db::Store& store, const db::CampaignRecord& record, campaign:
   }
   const int lag = config.early_stop.learn_within_scan ? campaign::concurrent_runs_of(config) : 0;
   Tally tally;
+  // A run the replayed rule stops does not teach the runs after it, as in a live campaign (its
+  // history ends at the stop). Its neighbours' parameters stay the replayed campaign's own.
+  std::set<std::int64_t> stopped;
   for (std::size_t order = 0; order < scans.size(); ++order) {
     for (const auto& run : runs) {
       if (run.scan_id != scans[order].id || run.rerun_of || run.state != db::RunState::finished) continue;
       // the same set the campaign's monitor uses for this run
       std::vector<campaign::CalibrationRun> set;
       for (const auto id : campaign::runs_calibrating(run, scans, runs, campaign::overlap_runs_of(config), lag))
-        if (lessons.count(id) && lessons.at(id)) set.push_back(*lessons.at(id));
+        if (lessons.count(id) && lessons.at(id) && !stopped.count(id)) set.push_back(*lessons.at(id));
       const auto calibration = campaign::calibrate_prefixes(set, config.early_stop);
       if (std::getenv("BENCH_VERBOSE") && config.early_stop.calibrated && order + 1 == scans.size()) {
         std::printf("  run %lld: %d finished runs teach it; rows [residual low, high] runs:", static_cast<long long>(run.id),
@@ -79,6 +83,7 @@ Tally replay(const db::Store& store, const db::CampaignRecord& record, campaign:
       const auto verdict = campaign::early_stop_verdict(campaign::history_from_samples(store.history(run.id)), config,
                                                         config.early_stop.calibrated ? &calibration : nullptr);
       const double saved = verdict ? t_end - verdict->decision_time_s : 0.0;
+      if (verdict) stopped.insert(run.id);
       switch (j.verdict) {
         case campaign::Verdict::miss:
           ++tally.misses;
@@ -122,6 +127,7 @@ int main(int argc, char** argv) {
     if (const char* rows = std::getenv("BENCH_MIN_ROWS")) config.early_stop.min_rows = std::atoi(rows);  // replay another rule
     if (const char* n = std::getenv("BENCH_MIN_RUNS")) config.early_stop.calibration_min_runs = std::atoi(n);
     if (const char* w = std::getenv("BENCH_WIDENING")) config.early_stop.calibration_widening = std::atof(w);
+    if (const char* f = std::getenv("BENCH_SIGMA_FALLBACK")) config.early_stop.sigma_fallback = std::atoi(f) != 0;
     std::printf("%s (campaign %s): early_stop min_rows %d, check_every_rows %d, margin_sigma %g, "
                 "min_simulated_time_s %g, calibration_min_runs %d, widening %g\n",
                 argv[a], record.name.c_str(), config.early_stop.min_rows, config.early_stop.check_every_rows,

@@ -197,9 +197,12 @@ TEST_CASE("early stop calibration: the forecast keeps a run the prefix sigma wou
   CHECK(incremental->decision_rows == calibrated->decision_rows);
   CHECK(incremental->delta_v_inf_m_s == calibrated->delta_v_inf_m_s);
 
-  // Too few calibrating runs: the sigma rule decides (and waits for its time).
+  // Too few calibrating runs: no verdict, so the run goes on and teaches the runs after it; with
+  // sigma_fallback the prefix fit's ±σ decides instead (and waits for its time).
   auto strict = config;
   strict.early_stop.calibration_min_runs = 17;
+  CHECK_FALSE(early_stop_verdict(misses, strict, &calibration));
+  strict.early_stop.sigma_fallback = true;
   const auto fallback = early_stop_verdict(misses, strict, &calibration);
   REQUIRE(fallback);
   CHECK_FALSE(fallback->calibrated);

@@ -127,6 +127,7 @@ EarlyStopConfig read_early_stop(ConfigSection section) {
   e.calibration_min_runs = static_cast<int>(section.integer("calibration_min_runs", 8, 2, 1'000'000));
   e.calibration_widening = section.number("calibration_widening", 0.5, 0.0, 100.0);
   e.learn_within_scan = section.boolean("learn_within_scan", true);
+  e.sigma_fallback = section.boolean("sigma_fallback", false);
   section.finish();
   return e;
 }

@@ -239,6 +239,7 @@ std::optional<EarlyStopVerdict> evaluate_early_stop(const RunHistory& history, c
     const auto* model = rule.calibrated && calibration ? calibration->model(rows, rule.calibration_min_runs) : nullptr;
     const auto shape = model ? prefix_shape(history, rows) : std::nullopt;
     if (!shape || model->leverage(shape->features) > model->max_leverage) model = nullptr;
+    if (!model && calibration && rule.calibrated && !rule.sigma_fallback) continue;
     if (!model && history.time_s[rows - 1] < rule.min_simulated_time_s) continue;
     const std::span<const double> t(history.time_s.data(), rows), y(history.delta_v_m_s.data(), rows);
     double low = 0.0, high = 0.0, middle = 0.0, stderr_m_s = 0.0;
