@@ -54,6 +54,9 @@ json rerun_document(const std::string& model_solver, double seconds_per_row) {
   doc["campaign"]["phases"] = json::array({doc["campaign"]["phases"][0]});
   doc["campaign"]["phases"][0]["scans"] = 2;
   doc["campaign"]["phases"][0]["first_scan_runs"] = 8;
+  // 11 runs are too few to teach the calibrated forecast; the model solver's histories are exact
+  // exponentials, whose prefix fits the sigma rule may trust, and the test needs stopped originals.
+  doc["campaign"]["early_stop"]["sigma_fallback"] = true;
   return doc;
 }
 
