@@ -257,7 +257,7 @@ TEST_CASE("the paper's set-up: Itokawa at 276,386 m^3, impact point and coarse g
   CHECK(g.surface->distance(g.impact_point) < 1e-9);  // snapped onto the surface
   CHECK(std::abs(summary.raw_mass_ratio() - 1.0) < 0.01);
   CHECK(summary.target_particles > 20000);  // "a few 10^4"
-  CHECK(summary.build_seconds < 1.0);
+  // How fast the set-up builds is a benchmark figure (bench/setup_bench.sh), not asserted here.
   CHECK(store.n_owned() == summary.target_particles + summary.impactor_particles);
   // A 93-particle impactor in a 0.7 m target: the lightest (finest) target particles against an
   // impactor particle, from the built store, and the set-up's warning above 50:1.
