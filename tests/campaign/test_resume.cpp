@@ -5,6 +5,8 @@
 #include "model_solver.hpp"
 
 #include "deflect/campaign/campaign.hpp"
+#include "deflect/campaign/config.hpp"
+#include "deflect/campaign/plan.hpp"
 #include "deflect/db/store.hpp"
 
 #include <catch2/catch.hpp>
@@ -29,6 +31,34 @@ RunOptions inprocess_options(const fs::path& db, int parallel = 1) {
   options.log_style = LogStyle::quiet;
   options.make_launcher = [parallel](const CampaignConfig&) { return make_inprocess_launcher(parallel, model_solve); };
   return options;
+}
+
+// A calibrated verdict waits for every run it learns from (plan.hpp runs_calibrating), so each of
+// them was stored as settled before the run it taught was stored as stopped. Returns the number of
+// calibrated stops checked.
+int check_teachers_settled_first(const fs::path& db) {
+  auto store = deflect::db::Store::open(db.string(), {.read_only = true});
+  const auto record = store.only_campaign();
+  const auto config = campaign_config_from_json(record.config, record.config_path);
+  const auto runs = store.runs(record.id);
+  auto scans = store.scans(record.id);
+  std::erase_if(scans, [](const deflect::db::ScanRecord& s) { return s.kind == "rerun"; });
+  int calibrated = 0, teachers = 0;
+  for (const auto& run : runs) {
+    if (run.state != deflect::db::RunState::stopped_early || run.reason.find("forecast in") == std::string::npos) continue;
+    ++calibrated;
+    const auto taught_by = runs_calibrating(run, scans, runs, overlap_runs_of(config), concurrent_runs_of(config));
+    for (const auto& teacher : runs) {
+      if (!taught_by.count(teacher.id)) continue;
+      ++teachers;
+      INFO("run " << run.id << " (stopped at " << *run.ended_at_unix_s << ") taught by run " << teacher.id);
+      REQUIRE(teacher.ended_at_unix_s);
+      CHECK(*teacher.ended_at_unix_s <= *run.ended_at_unix_s);
+    }
+  }
+  std::cout << "resume: " << calibrated << " calibrated stops; their " << teachers
+            << " teachers had all settled before them\n";
+  return calibrated;
 }
 
 fs::path new_campaign(const TempDir& dir, const std::string& name, const json& doc) {
@@ -104,6 +134,7 @@ TEST_CASE("kill -9 of the campaign process while planning, submitting and ingest
                                               {}, log);
   INFO(ref.output);
   REQUIRE(ref.exit_code == 0);
+  CHECK(check_teachers_settled_first(reference_db) > 0);
 
   const auto db = new_campaign(dir, "killed", doc);
   const auto args = deflect_args({"campaign", "run", "--db", db.string(), "--log", "json"});
