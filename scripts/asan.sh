@@ -8,4 +8,7 @@ cmake --build build-asan -j "$(nproc)"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 # Open MPI's own allocations are reported as leaks by LeakSanitizer; they are not ours.
 export ASAN_OPTIONS=detect_leaks=0
+# A debug build under the sanitizers runs the campaign tests' solver jobs and fits ~10-60x slower;
+# their safety timeouts (never their asserted bounds) scale by this (tests/campaign/campaign_test_support.hpp).
+export DEFLECT_TEST_TIME_SCALE=${DEFLECT_TEST_TIME_SCALE:-10}
 ctest --test-dir build-asan --output-on-failure -j "$(nproc)" "$@"

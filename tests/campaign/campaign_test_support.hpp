@@ -168,8 +168,18 @@ struct ProcessResult {
   std::string output;       // stdout + stderr
 };
 
+/// How much slower than a release build the code under test runs: DEFLECT_TEST_TIME_SCALE (default
+/// 1; scripts/asan.sh sets 10 for the sanitizer build). Only safety timeouts are scaled, never a
+/// bound that a test asserts.
+inline double test_time_scale() {
+  const char* text = std::getenv("DEFLECT_TEST_TIME_SCALE");
+  const double scale = text ? std::atof(text) : 1.0;
+  return scale >= 1.0 ? scale : 1.0;
+}
+
 /// Runs argv (with extra environment entries) to its end, or kills it with SIGKILL after kill_after_s
-/// (< 0: never). Output goes to output_path and is read back.
+/// (< 0: never) or after timeout_s × test_time_scale(), a safety net for a campaign that hangs.
+/// Output goes to output_path and is read back.
 inline ProcessResult run_process(const std::vector<std::string>& argv, const std::vector<std::string>& env,
                                  const fs::path& output_path, double kill_after_s = -1.0, double timeout_s = 120.0) {
   std::vector<std::string> args = argv;
@@ -195,7 +205,7 @@ inline ProcessResult run_process(const std::vector<std::string>& argv, const std
     const pid_t done = ::waitpid(pid, &status, WNOHANG);
     if (done == pid) break;
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if ((kill_after_s >= 0 && elapsed >= kill_after_s) || elapsed > timeout_s) {
+    if ((kill_after_s >= 0 && elapsed >= kill_after_s) || elapsed > timeout_s * test_time_scale()) {
       ::kill(pid, SIGKILL);
       ::waitpid(pid, &status, 0);
       break;
