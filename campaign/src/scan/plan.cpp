@@ -240,7 +240,7 @@ std::set<std::int64_t> runs_calibrating(const db::RunRecord& run, const std::vec
     if (other.scan_id == run.scan_id && !other.rerun_of && other.id < run.id) own.push_back(other.id);
   std::sort(own.begin(), own.end());
   const auto lag = static_cast<std::size_t>(within_scan_lag);
-  // the run's place is own.size(); the ones at places < own.size() − lag + 1 were planned lag or more before
+  // the run's place is own.size(); place k was planned lag or more places before it when k + lag ≤ that
   for (std::size_t k = 0; k + lag <= own.size(); ++k) set.insert(own[k]);
   return set;
 }
