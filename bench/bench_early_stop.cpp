@@ -68,10 +68,11 @@ Tally replay(const db::Store& store, const db::CampaignRecord& record, campaign:
   for (std::size_t order = 0; order < scans.size(); ++order) {
     for (const auto& run : runs) {
       if (run.scan_id != scans[order].id || run.rerun_of || run.state != db::RunState::finished) continue;
-      // the same set the campaign's monitor uses for this run
+      // the same set the campaign's monitor uses for this run (none for the sigma rule alone)
       std::vector<campaign::CalibrationRun> set;
-      for (const auto id : campaign::runs_calibrating(run, scans, runs, campaign::overlap_runs_of(config), lag))
-        if (lessons.count(id) && lessons.at(id) && !stopped.count(id)) set.push_back(*lessons.at(id));
+      if (config.early_stop.calibrated)
+        for (const auto id : campaign::runs_calibrating(run, scans, runs, campaign::overlap_runs_of(config), lag))
+          if (lessons.count(id) && lessons.at(id) && !stopped.count(id)) set.push_back(*lessons.at(id));
       const auto calibration = campaign::calibrate_prefixes(set, config.early_stop);
       if (std::getenv("BENCH_VERBOSE") && config.early_stop.calibrated && order + 1 == scans.size()) {
         std::printf("  run %lld: %d finished runs teach it; rows [residual low, high] runs:", static_cast<long long>(run.id),

@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <span>
 
 using namespace deflect::campaign;
 
@@ -52,6 +53,19 @@ std::vector<CalibrationRun> family(const CampaignConfig& config, int runs, doubl
       out.push_back(*run);
   }
   return out;
+}
+
+// 16 finished runs with asymptotes −0.010 … −0.045 m/s, time scales 0.08 … 0.16 s, and 40 % of ΔV
+// rising on 4τ, so that ΔV at t_end is still short of ΔV∞ (the shape of the demo's histories).
+constexpr double kSlowShare = 0.4;
+PrefixCalibration still_rising_calibration(const CampaignConfig& config) {
+  return calibrate_prefixes(family(config, 16, -0.010, -0.045, 0.08, 0.16, 2e-5, kSlowShare), config.early_stop);
+}
+
+// The rule gives no verdict (and says which one it would have given).
+void check_kept(const std::optional<EarlyStopVerdict>& verdict, const CampaignConfig& config) {
+  if (verdict) std::cout << "unexpected: " << verdict->describe(config) << "\n";
+  CHECK_FALSE(verdict);
 }
 
 }  // namespace
@@ -153,27 +167,22 @@ TEST_CASE("early stop calibration: runs that differ only in scale are forecast e
 TEST_CASE("early stop calibration: the forecast keeps a run the prefix sigma would stop, and stops a miss sooner",
           "[early_stop]") {
   const auto config = window_config();
-  // finished runs with asymptotes −0.010 … −0.045 m/s, time scales 0.08 … 0.16 s, and 40 % of ΔV
-  // rising on 4τ, so that ΔV at t_end is still short of ΔV∞
-  const double slow = 0.4;
-  const auto calibration = calibrate_prefixes(family(config, 16, -0.010, -0.045, 0.08, 0.16, 2e-5, slow), config.early_stop);
+  const auto calibration = still_rising_calibration(config);
   REQUIRE(calibration.model(10, config.early_stop.calibration_min_runs));
 
   // A run whose ΔV∞ is −0.026 m/s (inside the window), τ = 0.15 s, judged 0.9 s into its 1 s: its
   // own prefix fit (±σ) finds the fast rise only and calls it a miss; the forecast keeps it.
-  const auto would_hit = exponential_history(-0.026, 0.15, 45, 2e-5, slow);
+  const auto would_hit = exponential_history(-0.026, 0.15, 45, 2e-5, kSlowShare);
   const auto by_sigma = early_stop_verdict(would_hit, config, nullptr);
   REQUIRE(by_sigma);
   std::cout << "the prefix sigma rule on a run that hits: " << by_sigma->describe(config) << "\n";
   CHECK_FALSE(by_sigma->calibrated);
   CHECK(by_sigma->decision_time_s >= 0.8 - 1e-12);
-  const auto kept = early_stop_verdict(would_hit, config, &calibration);
-  if (kept) std::cout << "unexpected: " << kept->describe(config) << "\n";
-  CHECK_FALSE(kept);
+  check_kept(early_stop_verdict(would_hit, config, &calibration), config);
 
   // A run ending at −0.015 m/s: a miss. Stopped at a prefix far before min_simulated_time_s, with an
   // interval that holds the truth.
-  const auto misses = exponential_history(-0.015, 0.12, 50, 2e-5, slow);
+  const auto misses = exponential_history(-0.015, 0.12, 50, 2e-5, kSlowShare);
   const auto calibrated = early_stop_verdict(misses, config, &calibration);
   REQUIRE(calibrated);
   CHECK(calibrated->calibrated);
@@ -243,12 +252,11 @@ TEST_CASE("early stop calibration: which runs teach which (earlier scans, and th
 TEST_CASE("early stop calibration: no forecast outside the teaching runs' span; overshoots need the prefix fit's word",
           "[early_stop]") {
   const auto config = window_config();
-  const double slow = 0.4;
-  const auto calibration = calibrate_prefixes(family(config, 16, -0.010, -0.045, 0.08, 0.16, 2e-5, slow), config.early_stop);
+  const auto calibration = still_rising_calibration(config);
 
   // A history that rose within 0.02 s and is flat at −0.0262 m/s (inside the window): a shape none
-  // of the teaching runs has. Its leverage is beyond theirs, so the forecast does not judge it,
-  // and the prefix fit (±σ) keeps it.
+  // of the teaching runs has. Its leverage is beyond theirs, so the forecast does not judge it (and
+  // without sigma_fallback nothing else does).
   const auto flat = exponential_history(-0.0262, 0.02, 50, 2e-5);
   const auto* model = calibration.model(10, config.early_stop.calibration_min_runs);
   REQUIRE(model);
@@ -257,13 +265,30 @@ TEST_CASE("early stop calibration: no forecast outside the teaching runs' span; 
   std::cout << "flat history: leverage " << model->leverage(shape->features) << " against the teaching runs' largest "
             << model->max_leverage << "\n";
   CHECK(model->leverage(shape->features) > model->max_leverage);
-  const auto flat_verdict = early_stop_verdict(flat, config, &calibration);
-  if (flat_verdict) std::cout << "unexpected: " << flat_verdict->describe(config) << "\n";
-  CHECK_FALSE(flat_verdict);
+  check_kept(early_stop_verdict(flat, config, &calibration), config);
+
+  // A run that ends inside the window (ΔV∞ −0.0265 m/s) but flattens sooner than the teaching runs
+  // (30 % slow share, τ = 0.15 s): at 10 rows, inside their span, the forecast puts it beyond the
+  // window's far side, while its own prefix fit does not. The fit's word keeps it.
+  const auto flattening = exponential_history(-0.0265, 0.15, 50, 2e-5, 0.3);
+  const auto* first = calibration.model(10, config.early_stop.calibration_min_runs);
+  const auto early = prefix_shape(flattening, 10);
+  REQUIRE(early);
+  CHECK(first->leverage(early->features) <= first->max_leverage);
+  double forecast = 0.0;
+  for (std::size_t k = 0; k < kPrefixFeatures; ++k) forecast += first->weights[k] * early->features[k];
+  const double nearest_m_s = -std::exp(forecast + first->residual_low);  // the interval's edge nearest zero
+  const std::span<const double> t(flattening.time_s.data(), 10), y(flattening.delta_v_m_s.data(), 10);
+  const auto early_fit = deflect::extrapolate::fit_history(t, y);
+  std::cout << "flattening run at 10 rows: forecast interval ends at " << nearest_m_s << " m/s, prefix fit "
+            << early_fit.asymptote << " m/s, window [" << config.window_low() << ", " << config.window_high() << "]\n";
+  CHECK(nearest_m_s < config.window_low());
+  CHECK(early_fit.asymptote > config.window_low());
+  check_kept(early_stop_verdict(flattening, config, &calibration), config);
 
   // A run rising to −0.040 m/s: beyond the window's far side. It is stopped, and only at a prefix
   // whose own trustworthy fit also lies beyond the window.
-  const auto overshoot = exponential_history(-0.040, 0.1, 50, 2e-5, slow);
+  const auto overshoot = exponential_history(-0.040, 0.1, 50, 2e-5, kSlowShare);
   const auto verdict = early_stop_verdict(overshoot, config, &calibration);
   REQUIRE(verdict);
   CHECK(verdict->calibrated);
@@ -272,3 +297,4 @@ TEST_CASE("early stop calibration: no forecast outside the teaching runs' span; 
   CHECK(verdict->prefix_delta_v_inf_m_s < config.window_low());
   std::cout << "overshoot verdict: " << verdict->describe(config) << "\n";
 }
+

@@ -269,10 +269,11 @@ std::optional<EarlyStopVerdict> evaluate_early_stop(const RunHistory& history, c
       // Beyond the window's far side (|ΔV∞| too large) the forecast alone is not enough: the prefix's
       // own fit, which under-predicts |ΔV∞| wherever ΔV(t) still grows, must say so too. A history
       // that flattens early is where a forecast learned from runs still rising overshoots.
-      const bool beyond = shape->sign < 0.0 ? high < config.window_low() : low > config.window_high();
-      const bool fit_beyond = fit->trustworthy && std::isfinite(fit->asymptote) &&
-                              (shape->sign < 0.0 ? fit->asymptote < config.window_low() : fit->asymptote > config.window_high());
-      if (beyond && !fit_beyond) continue;
+      const auto beyond_far_side = [&](double dv) {
+        return shape->sign < 0.0 ? dv < config.window_low() : dv > config.window_high();
+      };
+      const bool fit_beyond = fit->trustworthy && std::isfinite(fit->asymptote) && beyond_far_side(fit->asymptote);
+      if (beyond_far_side(shape->sign < 0.0 ? high : low) && !fit_beyond) continue;
     }
     EarlyStopVerdict verdict;
     verdict.decision_rows = rows;

@@ -59,11 +59,11 @@ struct EarlyStopConfig {
   bool calibrated = true;
   int calibration_min_runs = 8;         // [1] finished runs a prefix length needs before it is trusted
   double calibration_widening = 0.5;    // [1] the error band is widened by this × its width on each side
-  bool learn_within_scan = true;
+  bool learn_within_scan = true;        // also learn from the own scan's runs planned earlier (see plan.hpp)
   // With calibration on, whether a prefix no forecast may judge yet (too few finished runs, or a
   // shape outside theirs) is judged by the prefix fit's ±margin·σ. Off by default: a run stopped so
   // is a run that teaches nothing, and the first scan needs its teachers.
-  bool sigma_fallback = false;        // also learn from the own scan's runs planned earlier (see plan.hpp)
+  bool sigma_fallback = false;
 };
 
 struct CampaignConfig {
