@@ -141,10 +141,11 @@ TEST_CASE("campaign new prints the disk cost per run of the campaign's snapshots
   REQUIRE(std::regex_search(created.output, cost, std::regex(R"re(expected cost: (\d+) to (\d+) runs x ([0-9.e+-]+) core-h = )re")));
   CHECK(std::stoi(cost[1]) == plan.runs_min);
   CHECK(std::stoi(cost[2]) == plan.runs_max);
-  // The demo's 9 scans: 24 random runs, 3 surrogate scans of 6 to 8 runs, 4 of 8, then the edge scan
-  // of 1 to 14 (batch.min/max; 2 x 7 axes at most): 75 to 94 (it ran 94).
-  CHECK(plan.runs_min == 75);
-  CHECK(plan.runs_max == 94);
+  // The demo's 11 scans: 24 random runs, 3 surrogate scans of 6 to 8 runs, 4 of 8, the edge scan of
+  // 1 to 14 (batch.min/max; 2 x 7 axes at most), then 2 edge-step scans of 1 to 14: 77 to 122 (it
+  // ran 98).
+  CHECK(plan.runs_min == 77);
+  CHECK(plan.runs_max == 122);
   CHECK(std::stod(cost[3]) > 0.0);
   CHECK(created.output.find("on the launcher's 2 cores (1 per run, 2 runs at a time)") != std::string::npos);
   // About 40 float64 values per particle (the 20 output fields, tensors as 6) and a few KiB of metadata.

@@ -3,6 +3,7 @@
 
 #include "deflect/campaign/campaign.hpp"
 #include "deflect/campaign/config.hpp"
+#include "deflect/campaign/plan.hpp"
 #include "deflect/campaign/query.hpp"
 #include "deflect/campaign/report.hpp"
 #include "deflect/db/store.hpp"
@@ -160,9 +161,12 @@ std::vector<TruthCheck> check_truth(const QueryResult& successful, const std::ve
 void add_edge_verdicts(std::vector<TruthCheck>& checks, const db::Store& store, const db::CampaignRecord& campaign) {
   const auto rows = load_rows(store, campaign);
   for (const auto& scan : store.scans(campaign.id)) {
-    if (scan.kind != "edges" || !scan.surrogate.contains("edges") || !scan.surrogate.contains("edge_points")) continue;
+    if ((scan.kind != "edges" && scan.kind != "edge_steps") || !scan.surrogate.contains("edges") ||
+        !scan.surrogate.contains("edge_points"))
+      continue;
     const auto& points = scan.surrogate.at("edge_points");
     for (const auto& edge : scan.surrogate.at("edges")) {
+      if (!edge.contains("pick")) continue;  // an edge step that was not probed (its status says why)
       const auto pick = edge.at("pick").get<std::size_t>();
       if (pick >= points.size()) continue;
       std::string verdict;
@@ -173,11 +177,39 @@ void add_edge_verdicts(std::vector<TruthCheck>& checks, const db::Store& store, 
           same = row.run.parameters.at(campaign.axis_names[a]) == points.at(pick).at(a).get<double>();
         if (same) verdict = row.run.state == db::RunState::finished ? row.verdict : db::to_string(row.run.state);
       }
-      for (auto& check : checks)
-        if (check.axis == edge.at("axis").get<std::string>())
-          (edge.at("side") == "min" ? check.min_edge : check.max_edge) = verdict.empty() ? "not run" : verdict;
+      const bool low = edge.at("side") == "min";
+      for (auto& check : checks) {
+        if (check.axis != edge.at("axis").get<std::string>()) continue;
+        (low ? check.min_edge : check.max_edge) = verdict.empty() ? "not run" : verdict;  // the latest edge run's
+        if (verdict == "success") ++(low ? check.min_confirming : check.max_confirming);
+      }
     }
   }
+}
+
+// The tested extent of each edge (plan.hpp edge_brackets, in the last phase's space): where the
+// nearest run beyond the outermost success on its line did not succeed, else the search bound.
+void add_edge_brackets(std::vector<TruthCheck>& checks, const db::Store& store, const db::CampaignRecord& campaign,
+                       const sampling::ParameterSpace& space) {
+  std::vector<KnownRun> known;
+  for (const auto& row : load_rows(store, campaign)) {
+    if (row.run.rerun_of) continue;
+    KnownRun k;
+    for (const auto& axis : campaign.axis_names) k.parameters.push_back(row.run.parameters.at(axis));
+    k.learned = row.run.state == db::RunState::finished || row.run.state == db::RunState::stopped_early ||
+                row.run.state == db::RunState::failed;
+    k.success = row.success;
+    known.push_back(std::move(k));
+  }
+  for (const EdgeBracket& bracket : edge_brackets(space, known)) {
+    if (bracket.axis >= checks.size() || !bracket.outermost) continue;
+    TruthCheck& check = checks[bracket.axis];
+    const double bound = space.to_physical(bracket.axis, bracket.direction < 0 ? 0.0 : 1.0);
+    const double outer = bracket.beyond_unit ? space.to_physical(bracket.axis, *bracket.beyond_unit) : bound;
+    (bracket.direction < 0 ? check.outer_min : check.outer_max) = outer;
+    (bracket.direction < 0 ? check.min_bracketed : check.max_bracketed) = bracket.beyond_unit.has_value();
+  }
+  for (auto& check : checks) check.inside_outer = check.truth >= check.outer_min && check.truth <= check.outer_max;
 }
 
 nlohmann::json to_json(const DemoSummary& summary) {
@@ -185,7 +217,10 @@ nlohmann::json to_json(const DemoSummary& summary) {
   for (const auto& c : summary.truth_checks)
     checks.push_back({{"axis", c.axis}, {"truth", c.truth}, {"successful_min", c.successful_min},
                       {"successful_max", c.successful_max}, {"inside", c.inside},
-                      {"min_edge", c.min_edge}, {"max_edge", c.max_edge}});
+                      {"min_edge", c.min_edge}, {"max_edge", c.max_edge}, {"outer_min", c.outer_min},
+                      {"outer_max", c.outer_max}, {"min_bracketed", c.min_bracketed}, {"max_bracketed", c.max_bracketed},
+                      {"min_confirming_runs", c.min_confirming}, {"max_confirming_runs", c.max_confirming},
+                      {"inside_outer", c.inside_outer}});
   nlohmann::json scans = nlohmann::json::array();
   for (const auto& [id, scan] : summary.scans)
     scans.push_back({{"scan_id", id}, {"runs", scan.runs}, {"successes", scan.successes},
@@ -197,6 +232,7 @@ nlohmann::json to_json(const DemoSummary& summary) {
           {"successes", summary.successes},
           {"truth_checks", checks},
           {"truth_inside_ranges", summary.truth_inside_ranges},
+          {"truth_inside_outer_ranges", summary.truth_inside_outer_ranges},
           {"nearest_success_distance", std::isfinite(summary.nearest_success_distance)
                                            ? nlohmann::json(summary.nearest_success_distance)
                                            : nlohmann::json(nullptr)},
@@ -288,6 +324,7 @@ DemoSummary run_demo(const DemoOptions& options, std::ostream& out) {
     summary.truth_checks = check_truth(successful, provisional.axis_names, truth);
     const auto campaign_record = select_campaign(store, "");
     add_edge_verdicts(summary.truth_checks, store, campaign_record);
+    add_edge_brackets(summary.truth_checks, store, campaign_record, provisional.phases.back().space);
     for (const auto& row : load_rows(store, campaign_record)) {
       auto& scan = summary.scans[row.run.scan_id];
       ++scan.runs;
@@ -296,7 +333,11 @@ DemoSummary run_demo(const DemoOptions& options, std::ostream& out) {
     }
     summary.simulated_time_saved_s = campaign_summary.simulated_time_saved_s;
     summary.truth_inside_ranges = !summary.truth_checks.empty();
-    for (const auto& check : summary.truth_checks) summary.truth_inside_ranges &= check.inside;
+    summary.truth_inside_outer_ranges = summary.truth_inside_ranges;
+    for (const auto& check : summary.truth_checks) {
+      summary.truth_inside_ranges &= check.inside;
+      summary.truth_inside_outer_ranges &= check.inside_outer;
+    }
     // Distance in the unit cube of phase 1's space: how close the campaign came to the truth itself.
     const auto& space = provisional.phases.front().space;
     const Eigen::VectorXd truth_unit = space.to_unit(truth.parameters);
@@ -326,11 +367,17 @@ DemoSummary run_demo(const DemoOptions& options, std::ostream& out) {
         << (check.inside ? "inside" : "OUTSIDE");
     if (!check.min_edge.empty() || !check.max_edge.empty())
       out << "  (edge runs: low " << (check.min_edge.empty() ? "-" : check.min_edge) << ", high "
-          << (check.max_edge.empty() ? "-" : check.max_edge) << ")";
-    out << "\n";
+          << (check.max_edge.empty() ? "-" : check.max_edge) << "; confirming " << check.min_confirming << " low, "
+          << check.max_confirming << " high)";
+    // On the line through each outermost success the edge lies between it and the outer value.
+    out << "\n" << std::setw(34) << "" << "edge brackets: low [" << check.outer_min
+        << (check.min_bracketed ? " miss" : " bound") << ", " << check.successful_min << "], high ["
+        << check.successful_max << ", " << check.outer_max << (check.max_bracketed ? " miss" : " bound") << "]  "
+        << (check.inside_outer ? "inside" : "OUTSIDE") << "\n";
   }
   if (!summary.truth_checks.empty()) {
     out << "  truth inside every range: " << (summary.truth_inside_ranges ? "yes" : "no")
+        << "; inside every tested edge bracket: " << (summary.truth_inside_outer_ranges ? "yes" : "no")
         << "; nearest successful set at unit-cube distance " << summary.nearest_success_distance << "\n";
   }
   out << "[demo] " << summary.successes << " successful of " << summary.runs << " runs; wall time " << std::fixed

@@ -161,12 +161,24 @@ const RunJudgement& CampaignRunner::judgement_of(const db::RunRecord& run) {
              judge_run(campaign_, run, store_.metrics(run.id), store_.fit(run.id, "delta_v"), store_.fit(run.id, "beta"));
 }
 
+int CampaignRunner::overlap_of_phase_id(std::int64_t phase_id) const {
+  // An edge-step scan probes from the outcomes of every earlier run, its predecessor's last ones
+  // included (those are often its only probes), so it waits for them.
+  for (const auto& [index, id] : phase_ids_)
+    if (id == phase_id) return config_.phases.at(static_cast<std::size_t>(index)).picks == "edge_steps" ? 0 : overlap_runs_;
+  return overlap_runs_;
+}
+
 CampaignRunner::CalibrationLookup CampaignRunner::calibration_for(const db::RunRecord& run) {
   if (run.rerun_of || !config_.early_stop.enabled || !config_.early_stop.calibrated) return {};
   if (const auto it = calibrations_.find(run.id); it != calibrations_.end()) return {&it->second, false};
   const auto runs = store_.runs(campaign_.id);
   const int lag = config_.early_stop.learn_within_scan ? concurrent_runs_of(config_) : 0;
-  const auto calibrating = runs_calibrating(run, search_scans(), runs, overlap_runs_, lag);
+  const auto scans = search_scans();
+  int overlap = overlap_runs_;
+  for (const auto& scan : scans)
+    if (scan.id == run.scan_id) overlap = overlap_of_phase_id(scan.phase_id);
+  const auto calibrating = runs_calibrating(run, scans, runs, overlap, lag);
   std::vector<CalibrationRun> lessons;
   for (const auto& other : runs) {
     if (!calibrating.count(other.id)) continue;
@@ -222,7 +234,7 @@ CampaignRunner::Planning CampaignRunner::plan_next_scan() {
   // overlap) the last `overlap_runs_` runs of the previous scan. Those are the ones still going when
   // the rest have settled; they are kept away from (best-candidate) but not learned from, and the
   // next scan is planned without waiting for them, so the cores they free find work queued.
-  const auto learned = runs_learned_by(scans.size(), scans, runs, overlap_runs_);
+  const auto learned = runs_learned_by(scans.size(), scans, runs, overlap_of_phase_id(phase_ids_.at(position.phase)));
   for (const auto& run : runs)
     if (learned.count(run.id) && !is_settled(run)) return Planning::waiting;
   int max_new = -1;
@@ -234,8 +246,12 @@ CampaignRunner::Planning CampaignRunner::plan_next_scan() {
   for (const auto& run : runs) {
     KnownRun k;
     for (const auto& axis : config_.axis_names) k.parameters.push_back(run.parameters.at(axis));
-    if (learned.count(run.id) && (run.state == db::RunState::finished || run.state == db::RunState::stopped_early))
-      k.delta_v_inf_m_s = outcome_of(run);
+    if (learned.count(run.id) && is_settled(run)) {
+      const RunJudgement judgement = judgement_of(run);
+      k.learned = true;
+      k.success = judgement.success();
+      if (run.state == db::RunState::finished || run.state == db::RunState::stopped_early) k.delta_v_inf_m_s = judgement.delta_v.value;
+    }
     known.push_back(std::move(k));
   }
   const ScanPlan plan = plan_scan(config_, position, known, max_new);

@@ -94,8 +94,10 @@ PhaseConfig read_phase(ConfigSection section, const std::vector<std::string>& ax
   }
   batch.finish();
   phase.candidates = static_cast<int>(section.integer("candidates", 10'000, 1, 10'000'000));
-  phase.picks = section.choice("picks", "spread", {"spread", "edges"});
-  if (first && phase.picks == "edges") section.fail("picks", "\"spread\" in the first phase (edges need a surrogate trained on a search)");
+  phase.picks = section.choice("picks", "spread", {"spread", "edges", "edge_steps"});
+  if (first && phase.picks != "spread") section.fail("picks", "\"spread\" in the first phase (edges need a surrogate trained on a search)");
+  phase.edge_step = section.number("edge_step", 0.05, 1e-6, 1.0);
+  phase.edge_tolerance = section.number("edge_tolerance", 0.01, 1e-9, 1.0);
   phase.max_candidate_draws =
       static_cast<int>(section.integer("max_candidate_draws", std::max(1'000'000, phase.candidates), 1, 1'000'000'000));
   if (phase.max_candidate_draws < phase.candidates) {

@@ -12,6 +12,7 @@
 #include <map>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace deflect::campaign {
 
@@ -65,6 +66,60 @@ ScanPlan design_scan(const PhaseConfig& phase, sampling::Rng& rng, ScanPlan plan
   return plan;
 }
 
+ScanPlan edge_step_scan(const PhaseConfig& phase, const std::vector<std::string>& axis_names, ScanPlan plan,
+                        const std::vector<KnownRun>& known, int k_max) {
+  plan.kind = "edge_steps";
+  const std::size_t dims = phase.space.dimension();
+  nlohmann::json edges = nlohmann::json::array();
+  std::vector<std::vector<double>> points;
+  for (const EdgeBracket& bracket : edge_brackets(phase.space, known)) {
+    const std::size_t a = bracket.axis;
+    nlohmann::json edge = {{"axis", axis_names[a]}, {"side", bracket.direction < 0 ? "min" : "max"}};
+    if (!bracket.outermost) {
+      edge["status"] = "no success";
+      edges.push_back(edge);
+      continue;
+    }
+    const double from = bracket.from_unit;
+    edge["from"] = phase.space.to_physical(a, from);
+    if (bracket.beyond_unit) edge["toward"] = phase.space.to_physical(a, *bracket.beyond_unit);
+    edge["bracket_unit"] = bracket.width_unit();
+    if (bracket.pending) {
+      edge["status"] = "probe pending";
+    } else if (bracket.width_unit() <= phase.edge_tolerance) {
+      // Within the tolerance of a miss, or of the search bound (nothing to probe beyond it).
+      edge["status"] = bracket.beyond_unit ? "bracketed" : "at the search bound";
+    } else if (static_cast<int>(points.size()) >= k_max) {
+      edge["status"] = "over the scan's budget";
+    } else {
+      Eigen::VectorXd probe = phase.space.to_unit(std::span<const double>(known[*bracket.outermost].parameters));
+      const auto ax = static_cast<Eigen::Index>(a);
+      // Outward, the step doubles with every success the line already has behind its outermost
+      // one; toward a miss, bisection.
+      const double step = phase.edge_step * std::ldexp(1.0, std::min(bracket.successes_behind, 20));
+      probe(ax) = bracket.beyond_unit ? 0.5 * (from + *bracket.beyond_unit)
+                                      : std::clamp(from + bracket.direction * step, 0.0, 1.0);
+      if (!phase.space.satisfies_unit(std::span<const double>(probe.data(), dims))) {
+        edge["status"] = "constrained";
+      } else {
+        // The other coordinates are copied from the run, not mapped back from the unit cube, so
+        // the probe lies exactly on its line.
+        std::vector<double> physical = known[*bracket.outermost].parameters;
+        physical[a] = phase.space.to_physical(a, probe(ax));
+        edge["status"] = "probed";
+        edge["pick"] = static_cast<std::int64_t>(points.size());
+        edge["probe"] = physical[a];
+        points.push_back(std::move(physical));
+      }
+    }
+    edges.push_back(edge);
+  }
+  plan.summary = {{"edges", edges}, {"edge_points", points}, {"edge_step_unit", phase.edge_step},
+                  {"edge_tolerance_unit", phase.edge_tolerance}};
+  plan.points = std::move(points);
+  return plan;
+}
+
 }  // namespace
 
 std::vector<ScanPosition> scan_sequence(const CampaignConfig& config) {
@@ -72,6 +127,49 @@ std::vector<ScanPosition> scan_sequence(const CampaignConfig& config) {
   int index = 0;
   for (std::size_t p = 0; p < config.phases.size(); ++p) {
     for (int s = 0; s < config.phases[p].scans; ++s) out.push_back({static_cast<int>(p), s, index++});
+  }
+  return out;
+}
+
+std::vector<EdgeBracket> edge_brackets(const sampling::ParameterSpace& space, const std::vector<KnownRun>& known) {
+  const std::size_t dims = space.dimension();
+  std::vector<Eigen::VectorXd> unit;
+  unit.reserve(known.size());
+  for (const auto& run : known) unit.push_back(space.to_unit(std::span<const double>(run.parameters)));
+  constexpr double kSameCoordinate = 1e-9;  // [unit] other coordinates equal: on the probe line
+  std::vector<EdgeBracket> out;
+  for (std::size_t a = 0; a < dims; ++a) {
+    const auto ax = static_cast<Eigen::Index>(a);
+    for (const int direction : {-1, +1}) {
+      EdgeBracket bracket;
+      bracket.axis = a;
+      bracket.direction = direction;
+      for (std::size_t r = 0; r < known.size(); ++r) {
+        if (!known[r].learned || !known[r].success) continue;
+        if (!bracket.outermost || direction * (unit[r](ax) - unit[*bracket.outermost](ax)) > 0.0) bracket.outermost = r;
+      }
+      if (bracket.outermost) {
+        const Eigen::VectorXd& s = unit[*bracket.outermost];
+        bracket.from_unit = s(ax);
+        for (std::size_t r = 0; r < known.size(); ++r) {
+          if (r == *bracket.outermost) continue;
+          bool on_line = true;
+          for (Eigen::Index b = 0; b < static_cast<Eigen::Index>(dims) && on_line; ++b)
+            on_line = b == ax || std::abs(unit[r](b) - s(b)) <= kSameCoordinate;
+          if (!on_line) continue;
+          if (direction * (unit[r](ax) - s(ax)) <= 0.0) {
+            bracket.successes_behind += known[r].learned && known[r].success;
+            continue;
+          }
+          if (!known[r].learned) bracket.pending = true;
+          if (!bracket.beyond_unit || std::abs(unit[r](ax) - s(ax)) < std::abs(*bracket.beyond_unit - s(ax))) {
+            bracket.beyond_unit = unit[r](ax);
+            bracket.beyond = r;
+          }
+        }
+      }
+      out.push_back(bracket);
+    }
   }
   return out;
 }
@@ -86,6 +184,10 @@ ScanPlan plan_scan(const CampaignConfig& config, const ScanPosition& position, c
 
   if (position.scan_in_phase == 0 && phase.first_scan_runs > 0) {
     return design_scan(phase, rng, plan, clamp_to_budget(phase.first_scan_runs, max_new_runs), phase.first_scan_design);
+  }
+
+  if (phase.picks == "edge_steps") {
+    return edge_step_scan(phase, config.axis_names, plan, known, clamp_to_budget(phase.batch_max, max_new_runs));
   }
 
   std::vector<std::vector<double>> all_points, trained_points;

@@ -88,6 +88,7 @@ class CampaignRunner {
   std::map<std::int64_t, RunJudgement> outcomes_;
   std::map<std::int64_t, PrefixCalibration> calibrations_;                    // by judged run id
   std::map<std::int64_t, std::optional<CalibrationRun>> calibration_runs_;  // by finished run id
+  [[nodiscard]] int overlap_of_phase_id(std::int64_t phase_id) const;  // overlap_runs_, 0 for edge steps
   int overlap_runs_ = 0;  // runs of the previous scan a scan does not wait for (docs/campaign.md "Planning")
   std::set<std::int64_t> lost_waiting_;              // lost runs waiting for a free launcher slot
   std::unique_ptr<ProgressReporter> progress_;

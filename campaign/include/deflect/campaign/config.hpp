@@ -34,7 +34,13 @@ struct PhaseConfig {
   // "spread": best-candidate picks among the candidates (the search); "edges": per axis the
   // candidates with the smallest and the largest value (2 × axes runs, fewer where they coincide),
   // so the range a campaign reports is one its runs tested (docs/campaign.md "Confirming the edges").
+  // "edge_steps": per axis side, a probe along the axis from the outermost success (the other
+  // coordinates kept): a step of edge_step outward (doubled after each success on the line), then
+  // the midpoint toward the nearest miss on that line, until the bracket is narrower than
+  // edge_tolerance (docs/campaign.md "Edge brackets").
   std::string picks = "spread";
+  double edge_step = 0.05;       // [unit cube] first outward step from the outermost success
+  double edge_tolerance = 0.01;  // [unit cube] a bracket this narrow is not probed further
   nlohmann::json source = nlohmann::json::object();  // the phase's config section as written
 };
 

@@ -35,6 +35,14 @@ struct TruthCheck {
   // The verdicts (outcome.hpp) of the runs that tested the surrogate's predicted edges of this axis
   // (phases with "picks": "edges"): "success" confirms the edge; empty when no edge run exists.
   std::string min_edge, max_edge;
+  // How far each edge may still lie beyond the successful range, as the runs have tested it
+  // (plan.hpp EdgeBracket): the value of the nearest run that did not succeed on the line through
+  // the outermost success along this axis, else the search bound; with how many edge runs of this
+  // side succeeded. The truth lies inside the tested ranges when outer_min <= truth <= outer_max.
+  double outer_min = 0.0, outer_max = 0.0;
+  bool min_bracketed = false, max_bracketed = false;  // outer value is a run's, not the search bound
+  int min_confirming = 0, max_confirming = 0;
+  bool inside_outer = false;
 };
 
 struct DemoSummary {
@@ -45,6 +53,7 @@ struct DemoSummary {
   int successes = 0;
   std::vector<TruthCheck> truth_checks;  // empty when nothing succeeded
   bool truth_inside_ranges = false;
+  bool truth_inside_outer_ranges = false;  // every truth inside [outer_min, outer_max]
   double nearest_success_distance = 0.0;  // unit-cube distance from the truth to the nearest success
   struct ScanCounts {
     int runs = 0;

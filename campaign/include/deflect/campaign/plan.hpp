@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <set>
@@ -19,6 +20,8 @@ namespace deflect::campaign {
 struct KnownRun {
   std::vector<double> parameters;         // physical values, campaign axis order
   std::optional<double> delta_v_inf_m_s;  // the value the surrogate learns; empty: not ended or failed
+  bool learned = false;                   // its outcome is part of this plan's input (ended, in the learned set)
+  bool success = false;                   // the one success rule (outcome.hpp), for a learned run
 };
 
 /// Where a scan sits in the campaign.
@@ -31,7 +34,7 @@ struct ScanPosition {
 struct ScanPlan {
   ScanPosition position;
   std::uint64_t seed = 0;
-  std::string kind;                            // "random" | "latin_hypercube" | "surrogate"
+  std::string kind;                            // "random" | "latin_hypercube" | "surrogate" | "edges" | "edge_steps"
   std::vector<std::vector<double>> points;     // physical values, campaign axis order
   nlohmann::json summary = nlohmann::json();   // the surrogate and the selection (null for a design)
   std::int64_t candidate_count = 0;            // candidates the surrogate predicted inside the window
@@ -49,6 +52,27 @@ struct ScanPlan {
 /// batch.max. At most max_new_runs points are returned (the campaign budget; < 0: no limit).
 [[nodiscard]] ScanPlan plan_scan(const CampaignConfig& config, const ScanPosition& position,
                                  const std::vector<KnownRun>& known, int max_new_runs = -1);
+
+/// One side of one axis of the level set as the runs have tested it (docs/campaign.md "Edge
+/// brackets"): the outermost successful run along that axis, and on the line through it along
+/// the axis (every other coordinate equal) the nearest run beyond it, which cannot be a success.
+struct EdgeBracket {
+  std::size_t axis = 0;
+  int direction = -1;                     // -1: the smallest value ("min"), +1: the largest ("max")
+  std::optional<std::size_t> outermost;   // index into the known runs; empty: no success yet
+  double from_unit = 0.0;                 // [unit] its value on the axis
+  std::optional<std::size_t> beyond;      // the nearest run beyond it on its line
+  std::optional<double> beyond_unit;      // [unit] that run's value on the axis
+  bool pending = false;                   // a run on the line beyond has not been learned yet
+  int successes_behind = 0;               // successes on the line on the inner side (earlier steps)
+  /// [unit] how far the edge may still lie beyond the outermost success: to the nearest run
+  /// beyond it, else to the search bound.
+  [[nodiscard]] double width_unit() const {
+    return beyond_unit ? std::abs(*beyond_unit - from_unit) : (direction < 0 ? from_unit : 1.0 - from_unit);
+  }
+};
+/// Both sides of every axis, in axis order (min, max).
+[[nodiscard]] std::vector<EdgeBracket> edge_brackets(const sampling::ParameterSpace& space, const std::vector<KnownRun>& known);
 
 /// How many runs go at once: launcher cores / (ranks × threads per run), at least 1.
 [[nodiscard]] int concurrent_runs_of(const CampaignConfig& config);
