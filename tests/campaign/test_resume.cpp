@@ -90,39 +90,76 @@ int count(const std::string& text, const std::string& what) {
 
 }  // namespace
 
+namespace {
+
+struct ReplayCheck {
+  CampaignSummary reference, last;
+  deflect::test::CampaignDigest uninterrupted, interrupted;
+  int starts = 0;
+};
+
+// Runs `doc` once through and once stopped after a few loop passes again and again; every stop
+// ends the in-process jobs at a checkpoint (result.json "stopped"), which the next start continues.
+ReplayCheck run_interrupted_and_through(const TempDir& dir, const json& doc) {
+  ReplayCheck check;
+  const auto reference_db = new_campaign(dir, "reference", doc);
+  check.reference = run_campaign(inprocess_options(reference_db));
+  REQUIRE(check.reference.complete);
+  const auto interrupted_db = new_campaign(dir, "interrupted", doc);
+  std::mt19937 rng(5);
+  while (check.starts < 60) {
+    auto options = inprocess_options(interrupted_db);
+    options.max_passes = 4 + static_cast<long>(rng() % 16);
+    check.last = run_campaign(options);
+    ++check.starts;
+    if (check.last.complete) break;
+  }
+  REQUIRE(check.last.complete);
+  check.uninterrupted = deflect::test::digest(reference_db);
+  check.interrupted = deflect::test::digest(interrupted_db);
+  return check;
+}
+
+}  // namespace
+
 TEST_CASE("an interrupted campaign plans and ends exactly as an uninterrupted one", "[resume]") {
   TempDir dir("resume-inprocess");
   auto doc = deflect::test::model_campaign_document(DEFLECT_MODEL_SOLVER);
   doc["model"]["seconds_per_row"] = 0.002;
-  const auto reference_db = new_campaign(dir, "reference", doc);
-  const auto reference = run_campaign(inprocess_options(reference_db));
-  REQUIRE(reference.complete);
-
-  // The same campaign, stopped after a few loop passes again and again: every stop ends the
-  // in-process jobs at a checkpoint (result.json "stopped"), which the next start must continue.
-  const auto interrupted_db = new_campaign(dir, "interrupted", doc);
-  int starts = 0;
-  CampaignSummary last;
-  std::mt19937 rng(5);
-  while (starts < 60) {
-    auto options = inprocess_options(interrupted_db);
-    options.max_passes = 4 + static_cast<long>(rng() % 16);
-    last = run_campaign(options);
-    ++starts;
-    if (last.complete) break;
-  }
-  REQUIRE(last.complete);
-  const auto a = deflect::test::digest(reference_db);
-  const auto b = deflect::test::digest(interrupted_db);
+  const auto check = run_interrupted_and_through(dir, doc);
+  const auto& a = check.uninterrupted;
+  const auto& b = check.interrupted;
   std::cout << "resume: uninterrupted " << a.runs.size() << " runs in " << a.scans.size() << " scans, "
-            << a.total_attempts << " attempts; interrupted " << starts << " times: " << b.total_attempts
+            << a.total_attempts << " attempts; interrupted " << check.starts << " times: " << b.total_attempts
             << " attempts\n";
-  CHECK(starts > 3);
+  CHECK(check.starts > 3);
   CHECK(b.total_attempts > a.total_attempts);  // the interruptions really cut runs short
   require_same(a, b);
-  CHECK(reference.stopped_early > 0);
-  CHECK(last.stopped_early == reference.stopped_early);
-  CHECK(last.successes == reference.successes);
+  CHECK(check.reference.stopped_early > 0);
+  CHECK(check.last.stopped_early == check.reference.stopped_early);
+  CHECK(check.last.successes == check.reference.successes);
+}
+
+TEST_CASE("edge-step scans replay on resume: the same probes from the same learned runs", "[resume][edges]") {
+  TempDir dir("resume-edge-steps");
+  auto doc = deflect::test::model_campaign_document(DEFLECT_MODEL_SOLVER);
+  doc["model"]["seconds_per_row"] = 0.002;
+  json steps = doc["campaign"]["phases"][1];
+  steps["name"] = "edge steps";
+  steps["picks"] = "edge_steps";
+  steps["scans"] = 3;
+  steps["batch"] = {{"min", 1}, {"max", 8}};
+  steps.erase("candidates");
+  doc["campaign"]["phases"].push_back(steps);
+  const auto check = run_interrupted_and_through(dir, doc);
+  require_same(check.uninterrupted, check.interrupted);
+  int step_scans = 0;
+  for (const auto& scan : check.uninterrupted.scans) step_scans += scan.find("edge_steps") != std::string::npos;
+  std::cout << "resume with edge steps: " << check.uninterrupted.runs.size() << " runs in "
+            << check.uninterrupted.scans.size() << " scans (" << step_scans << " of edge steps), interrupted "
+            << check.starts << " times\n";
+  CHECK(step_scans >= 1);
+  CHECK(check.starts > 3);
 }
 
 TEST_CASE("kill -9 of the campaign process while planning, submitting and ingesting, many times", "[resume]") {
