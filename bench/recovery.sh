@@ -42,7 +42,8 @@ done
 /usr/bin/python3 - "$out" "${truths[@]}" <<'PY'
 import json, sys, os
 out = sys.argv[1]
-totals = dict(truths=0, bracketed=0, pairs=0, pairs_possible=0, inside=0, edges=0, confirmed=0)
+totals = dict(truths=0, bracketed=0, pairs=0, pairs_possible=0, inside=0, edges=0, confirmed=0, inside_outer=0,
+              bracketed_outer=0)
 print(f"{'truth':18} {'dV_obs [m/s]':>12} {'runs':>5} {'succ':>5} {'rate':>6} {'per-scan successes/runs':28} {'brackets truth':>15} {'nearest':>8} {'saved [s]':>9} {'wall [s]':>8}")
 for line in sys.argv[2:]:
     name = line.split()[0]
@@ -59,9 +60,16 @@ for line in sys.argv[2:]:
           f"{(nearest if nearest is not None else float('nan')):8.3f} {s['simulated_time_saved_s']:9.4f} {s['wall_time_s']:8.0f}")
     totals["truths"] += 1
     totals["bracketed"] += 1 if s["truth_inside_ranges"] else 0
+    totals["bracketed_outer"] += 1 if s.get("truth_inside_outer_ranges") else 0
+    for c in s["truth_checks"]:
+        if not c["inside"] and "outer_min" in c:
+            print(f"{'':18}   {c['axis']}: truth {c['truth']:.4g} outside the sampled [{c['successful_min']:.4g}, "
+                  f"{c['successful_max']:.4g}], edge brackets [{c['outer_min']:.4g}, {c['outer_max']:.4g}]: "
+                  f"{'inside' if c['inside_outer'] else 'OUTSIDE'}")
     for c in s["truth_checks"]:
         totals["pairs"] += 1
         totals["inside"] += 1 if c["inside"] else 0
+        totals["inside_outer"] += 1 if c.get("inside_outer") else 0
         for side in ("min_edge", "max_edge"):
             if c.get(side):
                 totals["edges"] += 1
@@ -70,4 +78,6 @@ for line in sys.argv[2:]:
 print(f"(truth, parameter) pairs inside the successful range: {totals['inside']} of {totals['pairs_possible']}; "
       f"truths bracketed on all seven: {totals['bracketed']} of {totals['truths']}; "
       f"edge runs that confirmed their edge (successes): {totals['confirmed']} of {totals['edges']}")
+print(f"inside the tested edge brackets (deflect demo's 'edge brackets'): {totals['inside_outer']} of {totals['pairs_possible']} "
+      f"pairs; truths inside every bracket: {totals['bracketed_outer']} of {totals['truths']}")
 PY

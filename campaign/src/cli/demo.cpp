@@ -158,6 +158,8 @@ std::vector<TruthCheck> check_truth(const QueryResult& successful, const std::ve
 }
 
 // Which edge run tested which axis side: the edge scans' summaries list their points and sides.
+// min_edge/max_edge: the verdict of the "edges" scan's run; *_confirming: successes among it and
+// the edge-step probes of that side.
 void add_edge_verdicts(std::vector<TruthCheck>& checks, const db::Store& store, const db::CampaignRecord& campaign) {
   const auto rows = load_rows(store, campaign);
   for (const auto& scan : store.scans(campaign.id)) {
@@ -180,7 +182,8 @@ void add_edge_verdicts(std::vector<TruthCheck>& checks, const db::Store& store, 
       const bool low = edge.at("side") == "min";
       for (auto& check : checks) {
         if (check.axis != edge.at("axis").get<std::string>()) continue;
-        (low ? check.min_edge : check.max_edge) = verdict.empty() ? "not run" : verdict;  // the latest edge run's
+        // The verdict of the run at the surrogate's predicted edge; edge-step probes only count.
+        if (scan.kind == "edges") (low ? check.min_edge : check.max_edge) = verdict.empty() ? "not run" : verdict;
         if (verdict == "success") ++(low ? check.min_confirming : check.max_confirming);
       }
     }

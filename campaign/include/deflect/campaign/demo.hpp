@@ -38,7 +38,8 @@ struct TruthCheck {
   // How far each edge may still lie beyond the successful range, as the runs have tested it
   // (plan.hpp EdgeBracket): the value of the nearest run that did not succeed on the line through
   // the outermost success along this axis, else the search bound; with how many edge runs of this
-  // side succeeded. The truth lies inside the tested ranges when outer_min <= truth <= outer_max.
+  // side (the edges scan's run and the edge-step probes) succeeded. The truth lies inside the tested
+  // ranges when outer_min <= truth <= outer_max.
   double outer_min = 0.0, outer_max = 0.0;
   bool min_bracketed = false, max_bracketed = false;  // outer value is a run's, not the search bound
   int min_confirming = 0, max_confirming = 0;
