@@ -24,6 +24,7 @@ if(DEFLECT_SANITIZE)
   target_compile_options(deflect_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                          -fno-sanitize-recover=undefined)
   target_link_options(deflect_warnings INTERFACE -fsanitize=address,undefined)
+  target_sources(deflect_warnings INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/cmake/asan_defaults.cpp)
 endif()
 
 find_package(MPI REQUIRED COMPONENTS C)

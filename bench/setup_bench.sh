@@ -34,3 +34,10 @@ print(f"{rung:8} {built['target_particles']:10d} {built['impactor_particles']:10
 PY
 done
 echo "   load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
+
+# The shape query of the set-up and the ejecta rule on the 49k-facet Itokawa model: its test prints
+# the build, inside-test and distance times (they were asserted < 1 s there; now measured here).
+tests=$(dirname "$deflect")/tests/test_impact
+if [ -x "$tests" ]; then
+  "$tests" "Itokawa 49k facets: inside test agrees with the winding number and the volume" | grep "^Itokawa query"
+fi

@@ -12,4 +12,13 @@ export ASAN_OPTIONS=detect_leaks=0
 # kill -9 test's reference campaign: 3 min 20 s, beyond its 120 s safety timeout); those safety
 # timeouts (never an asserted bound) scale by this (tests/campaign/campaign_test_support.hpp).
 export DEFLECT_TEST_TIME_SCALE=${DEFLECT_TEST_TIME_SCALE:-10}
-ctest --test-dir build-asan --output-on-failure -j "$(nproc)" "$@"
+# The long verification runs take 10-90 min each under the sanitizers (Sod 11+ min, the time-binned
+# Sedov 11 min, Noh ~1 h; 60-90x their release time). DEFLECT_ASAN_QUICK=1 leaves them out (the
+# shorter tests run the same solver paths): the rest of the suite, about 50 min on 2 cores.
+long_runs="Noh implosion|Sod shock tube|Sedov-Taylor blast|time bins: Sedov|paper.s signs|solid:rings|mpi: noh|mpi: sod"
+long_runs="$long_runs|kill -9 of the campaign process|slurm launcher runs"
+if [ "${DEFLECT_ASAN_QUICK:-0}" = 1 ]; then
+  ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -E "$long_runs" "$@"
+else
+  ctest --test-dir build-asan --output-on-failure -j "$(nproc)" "$@"
+fi

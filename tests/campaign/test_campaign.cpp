@@ -39,8 +39,10 @@ TEST_CASE("an in-process campaign finds runs in the target window and stops hope
   auto doc = deflect::test::model_campaign_document(DEFLECT_MODEL_SOLVER);
   // 6 ms of wall time per history row of 0.02 s simulated (0.3 s per 1-s run): slow enough that a
   // monitor pass (fits of every running history, ~10-30 ms on a slow core) lands its verdict within
-  // a few rows; at 2 ms per row the stop times measured the machine's speed, not the rule.
-  doc["model"]["seconds_per_row"] = 0.006;
+  // a few rows; at 2 ms per row the stop times measured the machine's speed, not the rule. A build
+  // that runs the monitor slower (the sanitizers: DEFLECT_TEST_TIME_SCALE) paces the rows slower by
+  // as much; at 6 ms under ASan every run ended before its stop arrived (saved 0 s).
+  doc["model"]["seconds_per_row"] = 0.006 * deflect::test::test_time_scale();
   deflect::test::write_json(dir / "campaign.json", doc);
   const auto db = dir / "c.sqlite";
   create_campaign((dir / "campaign.json").string(), db.string());

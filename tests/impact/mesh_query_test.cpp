@@ -86,7 +86,9 @@ TEST_CASE("icosphere: signed distance within the chord sagitta of |p| - r", "[im
   CHECK(n.dot(Vec3::UnitZ()) > 0.999);
 }
 
-TEST_CASE("Itokawa 49k facets: inside test agrees with the winding number and is fast", "[impact][query]") {
+// Its build, query and distance times are printed, not asserted: bench/setup_bench.sh reports them
+// (a bound on wall time in a test fails under the sanitizers and on a loaded machine).
+TEST_CASE("Itokawa 49k facets: inside test agrees with the winding number and the volume", "[impact][query]") {
   const TriangleMesh mesh = read_mesh(test::shape_path("itokawa_low.obj"), 1000.0);
   const auto start = std::chrono::steady_clock::now();
   const MeshQuery query(mesh);
@@ -120,13 +122,12 @@ TEST_CASE("Itokawa 49k facets: inside test agrees with the winding number and is
             << "\n";
   CHECK(disagreements == 0);
   CHECK(std::abs(mc_volume - p.volume) < 4.0 * sigma);
-  CHECK(query_s < 1.0);
-  CHECK(build_s < 1.0);
-  // Distance queries are fast too (the ejecta rule).
+  // Distance queries (the ejecta rule): finite and non-negative.
   const auto t1 = std::chrono::steady_clock::now();
   double sum = 0;
   for (int k = 0; k < 20000; ++k) sum += query.distance(Vec3(ux(rng), uy(rng), uz(rng)));
   const double distance_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   std::cout << "Itokawa query: 20000 distances in " << distance_s << " s (mean " << sum / 20000 << " m)\n";
-  CHECK(distance_s < 1.0);
+  CHECK(std::isfinite(sum));
+  CHECK(sum >= 0.0);
 }
