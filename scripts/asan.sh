@@ -13,8 +13,8 @@ export ASAN_OPTIONS=detect_leaks=0
 # timeouts (never an asserted bound) scale by this (tests/campaign/campaign_test_support.hpp).
 export DEFLECT_TEST_TIME_SCALE=${DEFLECT_TEST_TIME_SCALE:-10}
 # The long verification runs take 10-90 min each under the sanitizers (Sod 11+ min, the time-binned
-# Sedov 11 min, Noh ~1 h; 60-90x their release time). DEFLECT_ASAN_QUICK=1 leaves them out (the
-# shorter tests run the same solver paths): the other 264 tests, about 75 min on 2 cores (2026-12-22).
+# Sedov 11 min, Noh estimated ~1 h; 60-90x their release time). DEFLECT_ASAN_QUICK=1 leaves 13 out (the
+# shorter tests run the same solver paths): the other 263, about 75 min on 2 cores (2026-12-22).
 long_runs="Noh implosion|Sod shock tube|Sedov-Taylor blast|time bins: Sedov|paper.s signs|solid:rings|mpi: noh|mpi: sod"
 long_runs="$long_runs|kill -9 of the campaign process|slurm launcher runs|sensitivity of Delta V"
 if [ "${DEFLECT_ASAN_QUICK:-0}" = 1 ]; then
