@@ -66,11 +66,16 @@ TEST_CASE("edge steps bracket each edge of the level set between a success and a
       const auto axis = static_cast<std::size_t>(
           std::find(config.axis_names.begin(), config.axis_names.end(), edge.at("axis").get<std::string>()) -
           config.axis_names.begin());
-      int moved = 0;
-      for (std::size_t a = 0; a < point.size(); ++a) moved += a != axis && std::none_of(known.begin(), known.end(), [&](const KnownRun& k) {
-                                                     return k.success && k.parameters[a] == point[a];
-                                                   });
-      CHECK(moved == 0);
+      // Its start: a success equal to the probe on every other axis, at the edge's "from" value.
+      const bool from_a_success = std::any_of(known.begin(), known.end(), [&](const KnownRun& k) {
+        const double from = edge.at("from").get<double>();  // mapped through the unit cube: round-off
+        if (!k.success || std::abs(k.parameters[axis] - from) > 1e-12 * std::abs(from)) return false;
+        for (std::size_t a = 0; a < point.size(); ++a)
+          if (a != axis && k.parameters[a] != point[a]) return false;
+        return true;
+      });
+      CHECK(from_a_success);
+      CHECK(point[axis] != edge.at("from").get<double>());
     }
     for (const auto& point : plan.points) known.push_back(settled(config, point));
     probes += static_cast<int>(plan.points.size());

@@ -160,8 +160,8 @@ std::vector<TruthCheck> check_truth(const QueryResult& successful, const std::ve
 // Which edge run tested which axis side: the edge scans' summaries list their points and sides.
 // min_edge/max_edge: the verdict of the "edges" scan's run; *_confirming: successes among it and
 // the edge-step probes of that side.
-void add_edge_verdicts(std::vector<TruthCheck>& checks, const db::Store& store, const db::CampaignRecord& campaign) {
-  const auto rows = load_rows(store, campaign);
+void add_edge_verdicts(std::vector<TruthCheck>& checks, const db::Store& store, const db::CampaignRecord& campaign,
+                       const std::vector<QueryRow>& rows) {
   for (const auto& scan : store.scans(campaign.id)) {
     if ((scan.kind != "edges" && scan.kind != "edge_steps") || !scan.surrogate.contains("edges") ||
         !scan.surrogate.contains("edge_points"))
@@ -192,15 +192,14 @@ void add_edge_verdicts(std::vector<TruthCheck>& checks, const db::Store& store, 
 
 // The tested extent of each edge (plan.hpp edge_brackets, in the last phase's space): where the
 // nearest run beyond the outermost success on its line did not succeed, else the search bound.
-void add_edge_brackets(std::vector<TruthCheck>& checks, const db::Store& store, const db::CampaignRecord& campaign,
-                       const sampling::ParameterSpace& space) {
+void add_edge_brackets(std::vector<TruthCheck>& checks, const db::CampaignRecord& campaign,
+                       const std::vector<QueryRow>& rows, const sampling::ParameterSpace& space) {
   std::vector<KnownRun> known;
-  for (const auto& row : load_rows(store, campaign)) {
+  for (const auto& row : rows) {
     if (row.run.rerun_of) continue;
     KnownRun k;
     for (const auto& axis : campaign.axis_names) k.parameters.push_back(row.run.parameters.at(axis));
-    k.learned = row.run.state == db::RunState::finished || row.run.state == db::RunState::stopped_early ||
-                row.run.state == db::RunState::failed;
+    k.learned = db::is_final(row.run.state) || row.run.state == db::RunState::failed;  // the campaign has ended
     k.success = row.success;
     known.push_back(std::move(k));
   }
@@ -326,9 +325,10 @@ DemoSummary run_demo(const DemoOptions& options, std::ostream& out) {
     summary.successes = static_cast<int>(successful.rows.size());
     summary.truth_checks = check_truth(successful, provisional.axis_names, truth);
     const auto campaign_record = select_campaign(store, "");
-    add_edge_verdicts(summary.truth_checks, store, campaign_record);
-    add_edge_brackets(summary.truth_checks, store, campaign_record, provisional.phases.back().space);
-    for (const auto& row : load_rows(store, campaign_record)) {
+    const auto rows = load_rows(store, campaign_record);
+    add_edge_verdicts(summary.truth_checks, store, campaign_record, rows);
+    add_edge_brackets(summary.truth_checks, campaign_record, rows, provisional.phases.back().space);
+    for (const auto& row : rows) {
       auto& scan = summary.scans[row.run.scan_id];
       ++scan.runs;
       scan.successes += row.success ? 1 : 0;
