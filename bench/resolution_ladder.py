@@ -7,7 +7,8 @@ configs/inverse_test_coarse.json: the paper's shape, impact point, impactor and 
 impactor of 93 particles, 3 per radius, and individual time steps) for two materials of the paper's
 search space (by default the three rungs that run on a workstation, 1 to 0.25 m; --rungs
 1,0.5,0.25,0.125 adds the cluster rung); optional side runs (--side) change one choice at one rung (0.25 m): the shell
-grading, the impactor's resolution, the flaw seed (the run-to-run noise), the kernel. Each run
+grading, the impactor's resolution, the flaw seed (the run-to-run noise), the kernel, the EOS, the
+ε–α compaction parameters, the flaw activation, the velocity-gradient correction. Each run
 is one `deflect solve` on one core; `--jobs` runs that many at once. A run whose folder already holds
 a finished result of the same spec is not run again, so the ladder resumes where it stopped.
 
@@ -57,6 +58,13 @@ SIDE = {
     'eos_tillotson_basalt': {'eos': {'type': 'tillotson', 'material': 'basalt'}},
     'eos_mie_gruneisen_granite': {'eos': {'type': 'mie_gruneisen', 'material': 'granite'}},
     'quintic_kernel': {'numerics': {'kernel': 'quintic_spline', 'nodes_per_h': 1.35}},
+    # Model choices the paper's record fixes (configs/paper/inverse_test_setup.json: eps_e -1.88e-4,
+    # kappa 0.9, pseudo-plastic-strain activation), moved one at a time to measure what they weigh.
+    'eps_alpha_kappa_0.8': {'material': {'porosity': {'kappa': 0.8}}},
+    'eps_alpha_eps_e_x10': {'material': {'porosity': {'eps_e': -1.88e-3}}},
+    'damage_tensile_strain': {'material': {'damage': {'activation': 'tensile_strain'}}},
+    # A scheme choice: the velocity gradient without its correction matrix.
+    'uncorrected_gradient': {'numerics': {'correct_velocity_gradient': False}},
 }
 QUANTITIES = ('delta_v', 'beta', 'ejecta_mass', 'damaged_mass_fraction')
 
@@ -261,6 +269,8 @@ def main():
                 spec['controls']['seed'] = change.get('seed', spec['controls']['seed'])
                 if 'eos' in change:
                     spec['target']['material']['eos'] = change['eos']
+                for section, keys in change.get('material', {}).items():
+                    spec['target']['material'][section].update(keys)
                 jobs.append((material, f'{dx:g}:{name}', spec))
     print(f'== resolution ladder: {len(jobs)} runs to {args.t_end:g} s, {args.jobs} at once, 1 thread each, '
           f'{time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}, load average {os.getloadavg()[0]:.2f} '

@@ -1,0 +1,103 @@
+#!/usr/bin/env python3
+"""Would the early stop's forecast be sharper if it also knew the run's material parameters?
+
+The campaign forecasts ln|dV_inf| from a prefix's shape alone (docs/campaign.md "Early stop":
+x = (1, ln|dV(t)|, ln|dV(t)/dV(3t/4)|, ln|dV(t)/dV(t/2)|, ln|dV(t)/dV(t/4)|)) and stops a run when the
+band of leave-one-out residuals around that forecast misses the window. A narrower band stops more
+misses sooner. This script refits the same least squares (same faint ridge, same exact leave-one-out
+residuals e_i / (1 - h_ii)) over every finished run of each campaign database given, with and without
+the run's parameters as extra features (log10 of the six strengths, moduli and tensile limits, and
+the porosity; or the porosity alone), and prints the band [min, max] of the residuals and its width
+per prefix length. It reads the databases only.
+
+    /usr/bin/python3 bench/early_stop_features.py bench-out/recovery/*/demo.sqlite
+"""
+import math
+import sqlite3
+import sys
+
+import numpy as np
+
+AXES = ['G_d0_Pa', 'G_s0_Pa', 'Y_d0_Pa', 'Y_s0_Pa', 'neg_P_min_Pa', 'neg_Pd_min_Pa', 'porosity']
+PREFIX_ROWS = (10, 15, 20, 25, 30, 40)
+
+
+def prefix_shape(t, y, rows):
+    """The campaign's prefix_shape (campaign/src/scan/monitor.cpp), or None where it has none."""
+    t, y = np.asarray(t[:rows]), np.asarray(y[:rows])
+    now = y[-1]
+    if now == 0:
+        return None
+    features = [1.0, math.log(abs(now))]
+    for fraction in (0.75, 0.5, 0.25):
+        earlier = np.interp(fraction * t[-1], t, y)
+        if not earlier * now > 0:
+            return None
+        features.append(math.log(now / earlier))
+    return features
+
+
+def loo_band(x, y):
+    """min and max leave-one-out residual of the ridge-faint least squares, or None (a run its own model)."""
+    normal = x.T @ x
+    normal += np.eye(x.shape[1]) * 1e-8 * np.trace(normal) / x.shape[1]
+    inverse = np.linalg.inv(normal)
+    weights = inverse @ x.T @ y
+    leverage = np.einsum('ij,jk,ik->i', x, inverse, x)
+    if np.any(1 - leverage < 1e-6):
+        return None
+    residual = (y - x @ weights) / (1 - leverage)
+    return residual.min(), residual.max()
+
+
+def main(paths):
+    widths = {'shape': [], 'shape + 7 parameters': [], 'shape + porosity': []}
+    for path in paths:
+        con = sqlite3.connect(f'file:{path}?mode=ro', uri=True)
+        columns = ', '.join(f'r."{a}"' for a in AXES)
+        runs = con.execute(
+            f"SELECT r.id, {columns}, m.delta_v_inf_m_s FROM runs r JOIN metrics m ON m.run_id = r.id "
+            "JOIN fits f ON f.run_id = r.id AND f.quantity = 'delta_v' "
+            "WHERE r.state = 'finished' AND f.trustworthy = 1 AND r.rerun_of IS NULL").fetchall()
+        histories = []
+        for run in runs:
+            rows = con.execute('SELECT time_s, delta_v_m_s FROM history WHERE run_id = ? ORDER BY time_s',
+                               (run[0],)).fetchall()
+            histories.append((run[1:-1], run[-1], [r[0] for r in rows], [r[1] for r in rows]))
+        print(f'{path}: {len(histories)} finished runs with a trustworthy dV_inf')
+        for rows in PREFIX_ROWS:
+            shapes, params, target = [], [], []
+            for p, final, t, y in histories:
+                if len(t) <= rows:
+                    continue
+                s = prefix_shape(t, y, rows)
+                if s is None or final * y[rows - 1] <= 0:
+                    continue
+                shapes.append(s)
+                params.append([math.log10(abs(v)) for v in p[:6]] + [p[6]])
+                target.append(math.log(abs(final)))
+            if len(target) < 20:
+                continue
+            x, z, y = np.array(shapes), np.array(params), np.array(target)
+            bands = {'shape': loo_band(x, y), 'shape + 7 parameters': loo_band(np.hstack([x, z]), y),
+                     'shape + porosity': loo_band(np.hstack([x, z[:, 6:7]]), y)}
+            line = []
+            for name, band in bands.items():
+                if band:
+                    widths[name].append(band[1] - band[0])
+                    line.append(f'{name} [{band[0]:+.3f}, {band[1]:+.3f}] width {band[1] - band[0]:.3f}')
+                else:
+                    line.append(f'{name}: none')
+            print(f'  {rows:3d} rows, {len(y):3d} runs: ' + ' | '.join(line))
+    base = np.array(widths['shape'])
+    for name in ('shape + 7 parameters', 'shape + porosity'):
+        ratio = np.array(widths[name]) / base if len(widths[name]) == len(base) and len(base) else None
+        if ratio is not None:
+            print(f'{name}: band width / shape-only band width: median {np.median(ratio):.2f}, '
+                  f'narrower in {int((ratio < 1).sum())} of {len(ratio)} (database, prefix) cases')
+
+
+if __name__ == '__main__':
+    if len(sys.argv) < 2:
+        sys.exit(__doc__)
+    main(sys.argv[1:])
