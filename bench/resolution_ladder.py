@@ -124,6 +124,14 @@ def finished_with(folder, spec):
             and json.load(open(result_path)).get('status') == 'finished')
 
 
+def failed_with(folder, spec):
+    """Whether the folder holds a failed run of exactly this spec (reported, not run again by --report-only)."""
+    spec_path = os.path.join(folder, 'spec.json')
+    result_path = os.path.join(folder, 'run', 'result.json')
+    return (os.path.exists(spec_path) and os.path.exists(result_path) and json.load(open(spec_path)) == spec
+            and json.load(open(result_path)).get('status') == 'failed')
+
+
 def run_one(deflect, folder, spec):
     os.makedirs(folder, exist_ok=True)
     spec_path = os.path.join(folder, 'spec.json')
@@ -174,7 +182,7 @@ def summarise(folder, times):
     names, data = history(folder)
     path = os.path.join(folder, 'run', 'result.json')
     result = json.load(open(path)) if os.path.exists(path) else partial_result(folder, names, data)
-    if result.get('status') not in ('finished', 'unfinished'):
+    if result.get('status') not in ('finished', 'unfinished', 'failed'):
         result = partial_result(folder, names, data)
     particles = result['setup']['particles']
     row = {'status': result.get('status'), 'particles': result['particles'],
@@ -279,7 +287,8 @@ def main():
     if args.report_only:  # tables of the finished runs; nothing is started
         for m, label, spec in jobs:
             folder = os.path.join(args.out, m, folder_name(label, spec))
-            if finished_with(folder, spec) or (args.partial and os.path.exists(os.path.join(folder, 'run', 'history.h5.csv'))):
+            if (finished_with(folder, spec) or failed_with(folder, spec)
+                    or (args.partial and os.path.exists(os.path.join(folder, 'run', 'history.h5.csv')))):
                 folders[(m, label)] = folder
         jobs = [job for job in jobs if (job[0], job[1]) in folders]
         missing = [m for m in materials for dx in rungs if (m, f'{dx:g}') not in folders]
@@ -287,10 +296,17 @@ def main():
             sys.exit(f'--report-only: rungs not finished for {sorted(set(missing))}')
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         futures = {pool.submit(run_one, args.deflect, os.path.join(args.out, m, folder_name(label, s)), s):
-                   (m, label) for m, label, s in jobs if (m, label) not in folders}
+                   (m, label, os.path.join(args.out, m, folder_name(label, s))) for m, label, s in jobs
+                   if (m, label) not in folders}
         for future in concurrent.futures.as_completed(futures):
-            material, label = futures[future]
-            folder, how = future.result()
+            material, label, folder = futures[future]
+            try:
+                folder, how = future.result()
+            except RuntimeError as error:  # a failed run is a result too: listed with its reason, the rest go on
+                print(f'   {material} {label}: FAILED: {str(error)[-300:]}', flush=True)
+                if os.path.exists(os.path.join(folder, 'run', 'result.json')):
+                    folders[(material, label)] = folder
+                continue
             folders[(material, label)] = folder
             row = summarise(folder, times)
             print(f'   {material} {label}: {how}, {row["particles"]} particles, {row["wall_s"]:.0f} s wall, '
@@ -319,7 +335,9 @@ def main():
         head += f' {"beta@" + t_last:>9} {"ejecta@" + t_last + " [kg]":>16} {"damaged@" + t_last:>12} {"crater D/d [m]":>14} {"E drift":>8}'
         print(head)
         for label, r in rows.items():
-            shown = label if r['status'] == 'finished' else f'{label} to {r["simulated_s"]:.3f} s'
+            shown = (label if r['status'] == 'finished' else
+                     f'{label} failed at {r["simulated_s"]:.4f} s' if r['status'] == 'failed' else
+                     f'{label} to {r["simulated_s"]:.3f} s')
             line = f'{shown:>18} {r["particles"] or 0:>9} {r["steps"]:>6} {r.get("substeps") or 0:>9} {r["wall_s"]:>8.0f}'
             for t in times:
                 line += f' {fmt(r["at"][f"{t:g}"]["delta_v"]):>10}'
