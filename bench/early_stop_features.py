@@ -51,7 +51,7 @@ def loo_band(x, y):
 
 
 def main(paths):
-    widths = {'shape': [], 'shape + 7 parameters': [], 'shape + porosity': []}
+    ratios = {'shape + 7 parameters': [], 'shape + porosity': []}  # band width over the shape-only one
     for path in paths:
         con = sqlite3.connect(f'file:{path}?mode=ro', uri=True)
         columns = ', '.join(f'r."{a}"' for a in AXES)
@@ -83,16 +83,14 @@ def main(paths):
                      'shape + porosity': loo_band(np.hstack([x, z[:, 6:7]]), y)}
             line = []
             for name, band in bands.items():
-                if band:
-                    widths[name].append(band[1] - band[0])
-                    line.append(f'{name} [{band[0]:+.3f}, {band[1]:+.3f}] width {band[1] - band[0]:.3f}')
-                else:
-                    line.append(f'{name}: none')
+                line.append(f'{name} [{band[0]:+.3f}, {band[1]:+.3f}] width {band[1] - band[0]:.3f}' if band
+                            else f'{name}: none')
+                if band and bands['shape'] and name in ratios:  # compared only where both bands exist
+                    ratios[name].append((band[1] - band[0]) / (bands['shape'][1] - bands['shape'][0]))
             print(f'  {rows:3d} rows, {len(y):3d} runs: ' + ' | '.join(line))
-    base = np.array(widths['shape'])
-    for name in ('shape + 7 parameters', 'shape + porosity'):
-        ratio = np.array(widths[name]) / base if len(widths[name]) == len(base) and len(base) else None
-        if ratio is not None:
+    for name, ratio in ratios.items():
+        if ratio:
+            ratio = np.array(ratio)
             print(f'{name}: band width / shape-only band width: median {np.median(ratio):.2f}, '
                   f'narrower in {int((ratio < 1).sum())} of {len(ratio)} (database, prefix) cases')
 

@@ -8,10 +8,11 @@
 # bench/impact3d_resolutions.sh (bench/README.md).
 #
 # Usage: bench/impact3d_schemes.sh [path/to/deflect]
-#   DXS="0.001 0.0005"   lattice spacings [m] (0.00025: 266,690 particles, ~3 min per variant on 1 core)
+#   DXS="0.001 0.0005"   lattice spacings [m] (0.00025: 266,690 particles)
 #   THREADS=1            threads per run
 #   VARIANTS="base ..."  a subset of the variants below
-# Cost on one core: ~2 s per variant at 1 mm, ~15 s at 0.5 mm.
+# Cost, measured with two other jobs on the 2 cores: ~5 min for all variants at 1 and 0.5 mm, 21 min
+# for three variants at 0.25 mm. The alpha = 2 variants take ~1.55x the steps.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 deflect=${1:-build/deflect}
@@ -87,8 +88,7 @@ def read(out):
     result = json.load(open(os.path.join(out, "result.json")))
     if result.get("status") != "finished" or abs(last["time"] - T) > 1e-12:
         return dict(failed=result.get("reason", result.get("status", "?")), t=last["time"])
-    return dict(v_proj=last["projectile_velocity"], v_plate=last["plate_velocity"], steps=int(last["step"]),
-                neighbours=result.get("mean_neighbours"))
+    return dict(v_proj=last["projectile_velocity"], v_plate=last["plate_velocity"], steps=int(last["step"]))
 
 print(f"{'variant':32} {'dx [mm]':>7} {'steps':>6} {'v_proj [m/s]':>12} {'change':>8} {'v_plate [m/s]':>13} {'change':>8}")
 for dx in dxs:

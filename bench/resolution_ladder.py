@@ -116,26 +116,18 @@ def folder_name(label, spec):
     return name + (f'_{side}' if side else '')
 
 
-def finished_with(folder, spec):
-    """Whether the folder holds a finished run of exactly this spec."""
+def holds_run(folder, spec, status='finished'):
+    """Whether the folder holds a run of exactly this spec that ended with this status."""
     spec_path = os.path.join(folder, 'spec.json')
     result_path = os.path.join(folder, 'run', 'result.json')
     return (os.path.exists(spec_path) and os.path.exists(result_path) and json.load(open(spec_path)) == spec
-            and json.load(open(result_path)).get('status') == 'finished')
-
-
-def failed_with(folder, spec):
-    """Whether the folder holds a failed run of exactly this spec (reported, not run again by --report-only)."""
-    spec_path = os.path.join(folder, 'spec.json')
-    result_path = os.path.join(folder, 'run', 'result.json')
-    return (os.path.exists(spec_path) and os.path.exists(result_path) and json.load(open(spec_path)) == spec
-            and json.load(open(result_path)).get('status') == 'failed')
+            and json.load(open(result_path)).get('status') == status)
 
 
 def run_one(deflect, folder, spec):
     os.makedirs(folder, exist_ok=True)
     spec_path = os.path.join(folder, 'spec.json')
-    if finished_with(folder, spec):
+    if holds_run(folder, spec):
         return folder, 'reused'
     json.dump(spec, open(spec_path, 'w'), indent=1)
     restart = []
@@ -287,7 +279,7 @@ def main():
     if args.report_only:  # tables of the finished runs; nothing is started
         for m, label, spec in jobs:
             folder = os.path.join(args.out, m, folder_name(label, spec))
-            if (finished_with(folder, spec) or failed_with(folder, spec)
+            if (holds_run(folder, spec) or holds_run(folder, spec, 'failed')
                     or (args.partial and os.path.exists(os.path.join(folder, 'run', 'history.h5.csv')))):
                 folders[(m, label)] = folder
         jobs = [job for job in jobs if (job[0], job[1]) in folders]
@@ -295,9 +287,11 @@ def main():
         if missing:
             sys.exit(f'--report-only: rungs not finished for {sorted(set(missing))}')
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        futures = {pool.submit(run_one, args.deflect, os.path.join(args.out, m, folder_name(label, s)), s):
-                   (m, label, os.path.join(args.out, m, folder_name(label, s))) for m, label, s in jobs
-                   if (m, label) not in folders}
+        futures = {}
+        for m, label, s in jobs:
+            if (m, label) not in folders:
+                folder = os.path.join(args.out, m, folder_name(label, s))
+                futures[pool.submit(run_one, args.deflect, folder, s)] = (m, label, folder)
         for future in concurrent.futures.as_completed(futures):
             material, label, folder = futures[future]
             try:
