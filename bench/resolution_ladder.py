@@ -20,7 +20,7 @@ Delta V(t_last) lies within --tolerance of the limit for every material is repor
 
     /usr/bin/python3 bench/resolution_ladder.py [--deflect build/deflect] [--out bench-out/ladder]
         [--rungs 1,0.5,0.25,0.125] [--shell-ratio R] [--t-end 0.1] [--jobs 2] [--side] [--report-only]
-        [--json FILE] [--plot FILE]
+        [--impactor-cold-cut 0.8,0.7] [--json FILE] [--plot FILE]
 """
 import argparse
 import concurrent.futures
@@ -63,6 +63,11 @@ SIDE = {
     'eps_alpha_kappa_0.8': {'material': {'porosity': {'kappa': 0.8}}},
     'eps_alpha_eps_e_x10': {'material': {'porosity': {'eps_e': -1.88e-3}}},
     'damage_tensile_strain': {'material': {'damage': {'activation': 'tensile_strain'}}},
+    # The impactor's cold tension: Tillotson's cold pressure ramped to 0 between 0.8 and 0.7 rho0
+    # (docs/materials.md, "cold cut"); the classic form gives hot expanded aluminium GPa tension.
+    'impactor_cold_cut': {'impactor_eos': {'cold_cut_eta_min': 0.8, 'cold_cut_eta_zero': 0.7}},
+    'eos_tillotson_granite+impactor_cold_cut': {'eos': {'type': 'tillotson', 'material': 'granite'},
+                                                'impactor_eos': {'cold_cut_eta_min': 0.8, 'cold_cut_eta_zero': 0.7}},
     # A scheme choice: the velocity gradient without its correction matrix.
     'uncorrected_gradient': {'numerics': {'correct_velocity_gradient': False}},
 }
@@ -235,6 +240,8 @@ def main():
     parser.add_argument('--sides', help='only these side runs (comma-separated names; default: all)')
     parser.add_argument('--side-rung', type=float, default=0.25, help='spacing of the side runs [m]')
     parser.add_argument('--tolerance', type=float, default=0.05)
+    parser.add_argument('--impactor-cold-cut', metavar='ETA_MIN,ETA_ZERO',
+                        help="the impactor's Tillotson cold cut in every run (docs/materials.md), e.g. 0.8,0.7")
     parser.add_argument('--report-only', action='store_true', help='tables of the finished runs; start none')
     parser.add_argument('--partial', action='store_true',
                         help='with --report-only: also runs still under way or stopped, up to the time they reached')
@@ -251,7 +258,11 @@ def main():
 
     def spec_for(material, dx, shell_ratio, ppr, max_bins):
         template = ladder_configs.get(dx, ladder_configs[max(ladder_configs)])
-        return make_spec(template, material, dx, shell_ratio, ppr, max_bins, args.t_end, times)
+        spec = make_spec(template, material, dx, shell_ratio, ppr, max_bins, args.t_end, times)
+        if args.impactor_cold_cut:  # every run, rungs and side runs alike
+            eta_min, eta_zero = (float(x) for x in args.impactor_cold_cut.split(','))
+            spec['impactor']['material']['eos'].update({'cold_cut_eta_min': eta_min, 'cold_cut_eta_zero': eta_zero})
+        return spec
 
     jobs = []
     for material in materials:
@@ -269,6 +280,7 @@ def main():
                 spec['controls']['seed'] = change.get('seed', spec['controls']['seed'])
                 if 'eos' in change:
                     spec['target']['material']['eos'] = change['eos']
+                spec['impactor']['material']['eos'].update(change.get('impactor_eos', {}))
                 for section, keys in change.get('material', {}).items():
                     spec['target']['material'][section].update(keys)
                 jobs.append((material, f'{dx:g}:{name}', spec))

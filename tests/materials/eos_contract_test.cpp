@@ -55,6 +55,22 @@ std::vector<EosCase> all_cases() {
                        std::move(eos), p.A_Pa, u_hi, b, c_min});
     }
   }
+  // The cold cut (Melosh's 0.8 rho0, ramped to 0 at 0.7 rho0) on the impactor's and the asteroid's
+  // sets: P continuous across both ends of the ramp, c^2 with a kink there.
+  for (const char* name : {"aluminium", "sio2"}) {
+    const TillotsonParameters& p = *find_tillotson_material(name);
+    auto eos = std::make_unique<TillotsonEos>(p, ExpandedColdB::classic, 0.01, ColdExpansionCut{0.8, 0.7});
+    const double c_min = eos->min_sound_speed();
+    const double u_hi = 20.0 * p.E_cv_J_kg;
+    std::vector<Boundary> b = {
+        {"mu = 0", true, 1.0, 1e3, u_hi, true},
+        {"u = E_iv (mu < 0)", false, p.E_iv_J_kg, 0.05, 0.999, false},
+        {"u = E_cv (mu < 0)", false, p.E_cv_J_kg, 0.05, 0.999, false},
+        {"eta = eta_min", true, 0.8, 1e3, u_hi, false},
+        {"eta = eta_zero", true, 0.7, 1e3, u_hi, false},
+    };
+    cases.push_back({std::string("tillotson ") + name + " (cold cut 0.8/0.7)", std::move(eos), p.A_Pa, u_hi, b, c_min});
+  }
   for (const auto& p : mie_gruneisen_materials()) {
     auto eos = std::make_unique<MieGruneisenEos>(p);
     const double c_min = eos->min_sound_speed();

@@ -61,11 +61,28 @@ void validate(const TillotsonParameters& p) {
   if (!(p.E_cv_J_kg > p.E_iv_J_kg)) refuse("E_cv_J_kg must be > E_iv_J_kg");
 }
 
-TillotsonEos::TillotsonEos(TillotsonParameters parameters, ExpandedColdB expanded_cold_b, double c_min_fraction)
-    : p_(std::move(parameters)), expanded_cold_b_(expanded_cold_b) {
+double ColdExpansionCut::factor(double eta) const {
+  if (!on() || eta >= eta_min) return 1.0;
+  if (eta <= eta_zero) return 0.0;
+  return (eta - eta_zero) / (eta_min - eta_zero);
+}
+
+double ColdExpansionCut::slope(double eta) const {
+  return on() && eta < eta_min && eta > eta_zero ? 1.0 / (eta_min - eta_zero) : 0.0;
+}
+
+TillotsonEos::TillotsonEos(TillotsonParameters parameters, ExpandedColdB expanded_cold_b, double c_min_fraction,
+                           ColdExpansionCut cold_cut)
+    : p_(std::move(parameters)), expanded_cold_b_(expanded_cold_b), cold_cut_(cold_cut) {
   validate(p_);
   if (!(c_min_fraction > 0.0 && c_min_fraction <= 1.0))
     throw std::invalid_argument("tillotson '" + p_.name + "': c_min_fraction must be in (0, 1]");
+  const bool cut_valid = cold_cut_.on() ? (cold_cut_.eta_zero >= 0.0 && cold_cut_.eta_zero < cold_cut_.eta_min &&
+                                           cold_cut_.eta_min <= 1.0)
+                                        : cold_cut_.eta_zero == 0.0 && cold_cut_.eta_min == 0.0;
+  if (!cut_valid)
+    throw std::invalid_argument("tillotson '" + p_.name +
+                                "': the cold cut needs 0 <= cold_cut_eta_zero < cold_cut_eta_min <= 1 (or both 0: off)");
   c_min_ = c_min_fraction * reference_sound_speed();
 }
 
@@ -89,6 +106,12 @@ ThermoPoint TillotsonEos::thermo(double rho, double specific_energy) const {
   cold.pressure = (p_.a + b_over_omega) * rho * u + p_.A_Pa * mu + B_term * mu * mu;
   cold.dP_drho = (p_.a + b_over_omega) * u + thermal_drho + (p_.A_Pa + 2.0 * B_term * mu) / rho0;
   cold.dP_du = (p_.a + b_over_omega) * rho - thermal_du;
+  if (mu < 0.0 && cold_cut_.on()) {
+    const double f = cold_cut_.factor(eta);
+    cold.dP_drho = f * cold.dP_drho + cold.pressure * cold_cut_.slope(eta) / rho0;
+    cold.dP_du *= f;
+    cold.pressure *= f;
+  }
   if (mu >= 0.0 || u <= p_.E_iv_J_kg) return cold;
 
   // Hot expanded branch P_e = a rho u + [b rho u / omega + A mu e^{-beta chi}] e^{-alpha chi^2}.
@@ -148,7 +171,16 @@ std::unique_ptr<TillotsonEos> tillotson_from_json(ConfigSection& s) {
   const auto cold_b = s.choice("expanded_cold_B", "classic", {"classic", "drop"}) == "drop" ? ExpandedColdB::drop
                                                                                            : ExpandedColdB::classic;
   const double c_min_fraction = s.number("c_min_fraction", 0.01, 0.0, 1.0, false);
-  return std::make_unique<TillotsonEos>(p, cold_b, c_min_fraction);
+  ColdExpansionCut cut;
+  cut.eta_min = s.number("cold_cut_eta_min", 0.0, 0.0, 1.0, true);
+  cut.eta_zero = s.number("cold_cut_eta_zero", 0.0, 0.0, 1.0, true);
+  if (cut.on() && !(cut.eta_zero < cut.eta_min)) {
+    std::ostringstream expected;
+    expected << "a number in [0, cold_cut_eta_min = " << cut.eta_min << ")";
+    s.fail("cold_cut_eta_zero", expected.str());
+  }
+  if (!cut.on() && cut.eta_zero != 0.0) s.fail("cold_cut_eta_min", "a number in (cold_cut_eta_zero, 1] when cold_cut_eta_zero is given");
+  return std::make_unique<TillotsonEos>(p, cold_b, c_min_fraction, cut);
 }
 
 }  // namespace deflect::solver
