@@ -14,6 +14,7 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 using namespace deflect::solver;
@@ -39,20 +40,27 @@ struct EosCase {
   double c_min;           // [m/s] the floor evaluate() applies
 };
 
+/// A Tillotson case with the boundaries every set has (mu = 0, u = E_iv, u = E_cv) and density
+/// crossings (label, rho/rho0) where P is continuous and c^2 has a kink, over the whole energy range.
+EosCase tillotson_case(const TillotsonParameters& p, std::unique_ptr<TillotsonEos> eos, const std::string& variant,
+                       const std::vector<std::pair<std::string, double>>& density_kinks = {}) {
+  const double c_min = eos->min_sound_speed();
+  const double u_hi = 20.0 * p.E_cv_J_kg;
+  std::vector<Boundary> b = {
+      {"mu = 0", true, 1.0, 1e3, u_hi, true},
+      {"u = E_iv (mu < 0)", false, p.E_iv_J_kg, 0.05, 0.999, false},
+      {"u = E_cv (mu < 0)", false, p.E_cv_J_kg, 0.05, 0.999, false},
+  };
+  for (const auto& [label, eta] : density_kinks) b.push_back({label, true, eta, 1e3, u_hi, false});
+  return {"tillotson " + p.name + " (" + variant + ")", std::move(eos), p.A_Pa, u_hi, b, c_min};
+}
+
 std::vector<EosCase> all_cases() {
   std::vector<EosCase> cases;
   for (const auto& p : tillotson_materials()) {
     for (const auto option : {ExpandedColdB::classic, ExpandedColdB::drop}) {
-      auto eos = std::make_unique<TillotsonEos>(p, option);
-      const double c_min = eos->min_sound_speed();
-      const double u_hi = 20.0 * p.E_cv_J_kg;
-      std::vector<Boundary> b = {
-          {"mu = 0", true, 1.0, 1e3, u_hi, true},
-          {"u = E_iv (mu < 0)", false, p.E_iv_J_kg, 0.05, 0.999, false},
-          {"u = E_cv (mu < 0)", false, p.E_cv_J_kg, 0.05, 0.999, false},
-      };
-      cases.push_back({"tillotson " + p.name + (option == ExpandedColdB::drop ? " (drop B)" : " (classic B)"),
-                       std::move(eos), p.A_Pa, u_hi, b, c_min});
+      cases.push_back(tillotson_case(p, std::make_unique<TillotsonEos>(p, option),
+                                     option == ExpandedColdB::drop ? "drop B" : "classic B"));
     }
   }
   // The cold cut (Melosh's 0.8 rho0, ramped to 0 at 0.7 rho0) on the impactor's and the asteroid's
@@ -60,16 +68,8 @@ std::vector<EosCase> all_cases() {
   for (const char* name : {"aluminium", "sio2"}) {
     const TillotsonParameters& p = *find_tillotson_material(name);
     auto eos = std::make_unique<TillotsonEos>(p, ExpandedColdB::classic, 0.01, ColdExpansionCut{0.8, 0.7});
-    const double c_min = eos->min_sound_speed();
-    const double u_hi = 20.0 * p.E_cv_J_kg;
-    std::vector<Boundary> b = {
-        {"mu = 0", true, 1.0, 1e3, u_hi, true},
-        {"u = E_iv (mu < 0)", false, p.E_iv_J_kg, 0.05, 0.999, false},
-        {"u = E_cv (mu < 0)", false, p.E_cv_J_kg, 0.05, 0.999, false},
-        {"eta = eta_min", true, 0.8, 1e3, u_hi, false},
-        {"eta = eta_zero", true, 0.7, 1e3, u_hi, false},
-    };
-    cases.push_back({std::string("tillotson ") + name + " (cold cut 0.8/0.7)", std::move(eos), p.A_Pa, u_hi, b, c_min});
+    cases.push_back(tillotson_case(p, std::move(eos), "cold cut 0.8/0.7",
+                                   {{"eta = eta_min", 0.8}, {"eta = eta_zero", 0.7}}));
   }
   for (const auto& p : mie_gruneisen_materials()) {
     auto eos = std::make_unique<MieGruneisenEos>(p);
