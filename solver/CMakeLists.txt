@@ -9,3 +9,10 @@ target_link_libraries(deflect_solver
   PUBLIC MPI::MPI_C OpenMP::OpenMP_CXX Eigen3::Eigen nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES} ${HDF5_LIBRARIES}
   PRIVATE tinyobjloader::tinyobjloader deflect_version deflect_warnings)
 target_compile_definitions(deflect_solver PUBLIC ${HDF5_DEFINITIONS} ${HDF5_C_DEFINITIONS})
+# The batch solid pair kernel is compiled for SSE2, AVX2 and AVX-512 in one unit and picked at run time;
+# its lanes must round exactly as the scalar reference does (no fused multiply-add); sqrt must not carry
+# errno's branch, and floating-point exceptions are not trapped, so that GCC may evaluate both arms of
+# the kernel's selects: either would keep the loop scalar (src/solid/solid_pair_batch.cpp). None of the
+# three changes a computed value.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/solid/solid_pair_batch.cpp
+                            PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-fno-trapping-math")

@@ -6,6 +6,7 @@
 
 #include "deflect/solver/pair/gradient_pair.hpp"
 #include "deflect/solver/pair/solid_pair.hpp"
+#include "deflect/solver/pair/solid_pair_batch.hpp"
 #include "deflect/solver/pair_loop.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -58,12 +59,27 @@ struct SolidSum {
 // neighbourhood (NumericsConfig::correct_velocity_gradient).
 constexpr double kSolidGradientMinDeterminant = 0.1;
 
+/// What one pair adds to one member's sums (the other member's m and V; the force enters i's sum
+/// with +, j's with -), shared by the scalar and the batched sweep so that both sum the same products.
+template <bool Correct, bool MemberI>
+[[gnu::always_inline]] inline void add_pair(SolidSum<Correct>& acc, double m_other, double volume_other, const Vec3& force,
+                                            double energy, double work, double w, const Vec3& v_ij, const Vec3& r_ij,
+                                            const Vec3& grad_w) {
+  if constexpr (MemberI) {
+    acc.a += m_other * force;
+  } else {
+    acc.a -= m_other * force;
+  }
+  acc.du -= m_other * energy;
+  acc.drho += m_other * work;
+  acc.kernel_density += m_other * w;
+  pair::subtract_outer(acc.gradient, volume_other, v_ij, grad_w);
+  if constexpr (Correct) pair::subtract_outer(acc.correction, volume_other, r_ij, grad_w);
+}
+
+/// Owned particles' fields from their merged sums.
 template <bool Correct, class W>
-PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::vector<pair::SolidSide>& sides,
-                       const std::vector<SymTensor>& artificial, const NumericsConfig& numerics,
-                       ActiveParticles active, PairExchange* exchange, W) {
-  const std::size_t n = store.n_owned();
-  const auto& x = store.get<field::Position>();
+void write_sums(ParticleStore& store, const PairAccumulators<SolidSum<Correct>>& sums, ActiveParticles active) {
   const auto& h = store.get<field::SmoothingLength>();
   const auto& m = store.get<field::Mass>();
   const auto& rho = store.get<field::Density>();
@@ -73,6 +89,32 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
   auto& divv = store.get<field::VelocityDivergence>();
   auto& kernel_density = store.get<field::KernelDensity>();
   auto& grad_v = store.get<field::VelocityGradient>();
+  parallel_for(store.n_owned(), [&](std::size_t i) {
+    if (!active(i)) return;
+    const SolidSum<Correct>& s = sums[i];
+    a[i] = s.a;
+    du[i] = s.du;
+    drho[i] = s.drho;
+    kernel_density[i] = m[i] * W::value(0.0, h[i]) + s.kernel_density;
+    divv[i] = -drho[i] / rho[i];
+    // The raw sum equals (true gradient) M_i; undo M_i where it is well conditioned.
+    if constexpr (Correct) {
+      grad_v[i] = pair::corrected_gradient(s.gradient, s.correction, kSolidGradientMinDeterminant, false);
+    } else {
+      grad_v[i] = s.gradient;
+    }
+  });
+}
+
+// The scalar sweep: one pair at a time through pair::solid_pair. It carries the artificial stress,
+// and is the reference the batched sweep is tested against.
+template <bool Correct, class W>
+PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::vector<pair::SolidSide>& sides,
+                       const std::vector<SymTensor>& artificial, const NumericsConfig& numerics,
+                       ActiveParticles active, PairExchange* exchange, W) {
+  const std::size_t n = store.n_owned();
+  const auto& x = store.get<field::Position>();
+  const auto& h = store.get<field::SmoothingLength>();
   const auto& visc = numerics.viscosity;
   const auto& as = numerics.artificial_stress;
   const bool use_artificial_stress = as.epsilon > 0.0;
@@ -97,45 +139,47 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
     const pair::SolidPairTerms t = pair::solid_pair(si, sj, g.r_ij, g.r2, g.r, g.h_ij, grad_w, visc, R_i, R_j, weight);
     if (exchange) exchange->record(g.k, t.force_per_mass2, -t.energy_i, -t.energy_j);
     const double w = W::value(g.r, g.h_ij);
-    if (acc_i) {
-      acc_i->a += sj.m * t.force_per_mass2;
-      acc_i->du -= sj.m * t.energy_i;
-      acc_i->drho += sj.m * t.work;
-      acc_i->kernel_density += sj.m * w;
-      pair::subtract_outer(acc_i->gradient, sj.volume, t.v_ij, grad_w);
-      if constexpr (Correct) pair::subtract_outer(acc_i->correction, sj.volume, g.r_ij, grad_w);
-    }
-    if (acc_j) {
-      acc_j->a -= si.m * t.force_per_mass2;
-      acc_j->du -= si.m * t.energy_j;
-      acc_j->drho += si.m * t.work;
-      acc_j->kernel_density += si.m * w;
-      pair::subtract_outer(acc_j->gradient, si.volume, t.v_ij, grad_w);
-      if constexpr (Correct) pair::subtract_outer(acc_j->correction, si.volume, g.r_ij, grad_w);
-    }
+    if (acc_i) add_pair<Correct, true>(*acc_i, sj.m, sj.volume, t.force_per_mass2, t.energy_i, t.work, w, t.v_ij, g.r_ij, grad_w);
+    if (acc_j) add_pair<Correct, false>(*acc_j, si.m, si.volume, t.force_per_mass2, t.energy_j, t.work, w, t.v_ij, g.r_ij, grad_w);
   }, active);
-  parallel_for(n, [&](std::size_t i) {
-    if (!active(i)) return;
-    const Sum& s = sums[i];
-    a[i] = s.a;
-    du[i] = s.du;
-    drho[i] = s.drho;
-    kernel_density[i] = m[i] * W::value(0.0, h[i]) + s.kernel_density;
-    divv[i] = -drho[i] / rho[i];
-    // The raw sum equals (true gradient) M_i; undo M_i where it is well conditioned.
-    if constexpr (Correct) {
-      grad_v[i] = pair::corrected_gradient(s.gradient, s.correction, kSolidGradientMinDeterminant, false);
-    } else {
-      grad_v[i] = s.gradient;
-    }
-  });
+  write_sums<Correct, W>(store, sums, active);
+  return counts;
+}
+
+// The batched sweep: pair terms from pair::evaluate_solid_batch (several pairs per instruction),
+// scattered in list order by the same add_pair. No artificial stress.
+template <bool Correct, class W>
+PairCounts solid_sweep_batched(ParticleStore& store, const PairList& pairs, const std::vector<pair::BatchSide>& sides,
+                               const NumericsConfig& numerics, pair::SimdLevel level, ActiveParticles active,
+                               PairExchange* exchange, W) {
+  using Sum = SolidSum<Correct>;
+  auto& sums = thread_scratch<PairAccumulators<Sum>>();
+  if (exchange) exchange->prepare(pairs.size());
+  const pair::BatchSide* side = sides.data();
+  const PairCounts counts = for_each_pair_batched<pair::SolidPairBatch>(
+      pairs, store.n_owned(), sums,
+      [&](pair::SolidPairBatch& batch) { pair::evaluate_pair_geometry(W::type, level, side, batch); },
+      [&](pair::SolidPairBatch& batch) { pair::evaluate_solid_batch(W::type, level, side, numerics.viscosity, batch); },
+      [&](const pair::SolidPairBatch& b, std::size_t s, Sum* acc_i, Sum* acc_j) __attribute__((always_inline)) {
+        const Vec3 force(b.fx[s], b.fy[s], b.fz[s]);
+        const Vec3 v_ij(b.vx[s], b.vy[s], b.vz[s]);
+        const Vec3 r_ij(b.rx[s], b.ry[s], b.rz[s]);
+        const Vec3 grad_w(b.gx[s], b.gy[s], b.gz[s]);
+        if (exchange) exchange->record(b.k[s], force, -b.energy_i[s], -b.energy_j[s]);
+        const pair::BatchSide& si = side[b.i[s]];
+        const pair::BatchSide& sj = side[b.j[s]];
+        if (acc_i) add_pair<Correct, true>(*acc_i, sj.m, sj.volume, force, b.energy_i[s], b.work[s], b.w[s], v_ij, r_ij, grad_w);
+        if (acc_j) add_pair<Correct, false>(*acc_j, si.m, si.volume, force, b.energy_j[s], b.work[s], b.w[s], v_ij, r_ij, grad_w);
+      },
+      active);
+  write_sums<Correct, W>(store, sums, active);
   return counts;
 }
 
 }  // namespace
 
 PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel, const NumericsConfig& numerics,
-                             ActiveParticles active, PairExchange* exchange) {
+                             ActiveParticles active, PairExchange* exchange, SolidPairEngine engine) {
   const std::size_t n_all = store.size();
   const auto& v = store.get<field::Velocity>();
   const auto& m = store.get<field::Mass>();
@@ -149,6 +193,38 @@ PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const 
 
   // Each particle's side of its pairs, owned and ghosts alike (ghosts carry S, P, rho, D), once
   // per evaluation rather than once per pair.
+  // The batched kernel pays only where lanes are wide enough to carry its gathers: on an
+  // SSE2-only host it runs lane by lane and is slower than the scalar sweep (bench/README.md).
+  const pair::SimdLevel level = pair::best_simd_level();
+  if (!use_artificial_stress && engine == SolidPairEngine::batched && level != pair::SimdLevel::sse2) {
+    const auto& x = store.get<field::Position>();
+    const auto& h = store.get<field::SmoothingLength>();
+    auto& sides = thread_scratch<std::vector<pair::BatchSide>>();
+    sides.resize(n_all);
+    parallel_for(n_all, [&](std::size_t i) {
+      pair::BatchSide& s = sides[i];
+      const double inv_rho2 = 1.0 / (rho[i] * rho[i]);
+      s.x = x[i][0];
+      s.y = x[i][1];
+      s.z = x[i][2];
+      s.h = h[i];
+      s.vx = v[i][0];
+      s.vy = v[i][1];
+      s.vz = v[i][2];
+      s.rho = rho[i];
+      s.c = c[i];
+      s.p_over_rho2 = P[i] * inv_rho2;
+      for (int k = 0; k < 6; ++k) s.s_over_rho2[k] = S[i][k] * inv_rho2;
+      s.damage = D[i];
+      s.m = m[i];
+      s.volume = m[i] / rho[i];
+    });
+    return with_kernel(kernel.type(), [&](auto W) {
+      return numerics.correct_velocity_gradient
+                 ? solid_sweep_batched<true>(store, pairs, sides, numerics, level, active, exchange, W)
+                 : solid_sweep_batched<false>(store, pairs, sides, numerics, level, active, exchange, W);
+    });
+  }
   auto& sides = thread_scratch<std::vector<pair::SolidSide>>();
   auto& artificial = thread_scratch<std::vector<SymTensor>>();
   sides.resize(n_all);

@@ -30,8 +30,13 @@ using deflect::solver::von_mises;
 /// (owned and ghosts); writes acceleration, energy rate, density rate, velocity divergence, max
 /// viscous signal and velocity gradient of owned particles (of the active ones only, when `active`
 /// selects some).
+/// batched (default): the pair terms several pairs per instruction (pair/solid_pair_batch.hpp);
+/// scalar: one pair at a time through pair::solid_pair, the reference (and the path of the
+/// artificial stress, which the batched kernel does not carry).
+enum class SolidPairEngine { batched, scalar };
+
 PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
                              const NumericsConfig& numerics, ActiveParticles active = {},
-                             PairExchange* exchange = nullptr);
+                             PairExchange* exchange = nullptr, SolidPairEngine engine = SolidPairEngine::batched);
 
 }  // namespace deflect::solver::solid

@@ -95,6 +95,24 @@ class PairAccumulators {
   std::vector<std::vector<Acc>> buffers_;
 };
 
+/// Merges the threads' buffers per particle in thread order (deterministic at a fixed thread
+/// count) and totals their counts.
+template <class Acc>
+PairCounts merge_threads(PairAccumulators<Acc>& acc, int threads, std::size_t n_owned, const std::vector<PairCounts>& counts) {
+  if (threads > 1) {
+    parallel_for(n_owned, [&](std::size_t i) {
+      Acc& total = acc.buffer(0)[i];
+      for (int t = 1; t < threads; ++t) total.merge(acc.buffer(t)[i]);
+    });
+  }
+  PairCounts total;
+  for (const auto& c : counts) {
+    total.pairs += c.pairs;
+    total.owned_links += c.owned_links;
+  }
+  return total;
+}
+
 /// Visits every listed pair inside the cut-off: fn(geometry, acc_i, acc_j) with acc_i (acc_j)
 /// the accumulator of i (j) if that particle is owned, else nullptr. Afterwards acc[i] holds each
 /// owned particle's merged sum (only the active ones' sums when `active` selects some). `extent`
@@ -148,19 +166,71 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
     }
     counts[static_cast<std::size_t>(t)] = seen;
   });
-  if (threads > 1) {
-    // Merge per particle in thread order: deterministic at a fixed thread count.
-    parallel_for(n_owned, [&](std::size_t i) {
-      Acc& total = acc.buffer(0)[i];
-      for (int t = 1; t < threads; ++t) total.merge(acc.buffer(t)[i]);
-    });
-  }
-  PairCounts total;
-  for (const auto& c : counts) {
-    total.pairs += c.pairs;
-    total.owned_links += c.owned_links;
-  }
-  return total;
+  return merge_threads(acc, threads, n_owned, counts);
+}
+
+/// The batched form of for_each_pair<Cutoff::symmetric>, for pair functions evaluated several
+/// pairs per instruction (pair/solid_pair_batch.hpp). The engine fills a `Batch` with up to
+/// Batch::capacity listed pairs that have an active member (i, j and the list place k of each
+/// slot); geometry(batch) computes every slot's r_ij and its cut-off flags in_reach
+/// (r < extent max(h_i, h_j)) and in_support (r < extent h_ij), for_each_pair's two tests; the
+/// engine counts the slots in reach, keeps those in the support (in order, batch.keep), and
+/// terms(batch) evaluates only those; then scatter(batch, slot, acc_i, acc_j) visits them in list
+/// order. The sums are formed in list order, exactly as for_each_pair forms them.
+template <class Batch, class Acc, class GeometryFn, class TermsFn, class ScatterFn>
+PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, PairAccumulators<Acc>& acc,
+                                 GeometryFn&& geometry, TermsFn&& terms, ScatterFn&& scatter, ActiveParticles active = {}) {
+  const std::size_t count = pairs.size();
+  const int threads = threads_for(count, 8192);
+  acc.prepare(threads);
+  const std::uint32_t* first = pairs.first.data();
+  const std::uint32_t* second = pairs.second.data();
+  const bool images = !pairs.image_owner.empty();
+  std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
+  parallel_region(threads, [&](int t) {
+    std::vector<Acc>& mine = acc.buffer(t);
+    mine.assign(n_owned, Acc{});
+    Acc* out = mine.data();
+    const Block block = block_of(count, t, threads);
+    PairCounts seen;
+    Batch batch;  // ~30 kB on this thread's stack, reused for every batch of the block
+    Acc* receiver_i[Batch::capacity];
+    Acc* receiver_j[Batch::capacity];
+    batch.count = 0;
+    auto flush = [&] {
+      geometry(batch);
+      std::size_t kept = 0;
+      for (std::size_t s = 0; s < batch.count; ++s) {
+        if (!batch.in_reach[s]) continue;  // outside both supports (the list's skin)
+        const std::uint32_t r_i = images ? pairs.receiver(batch.i[s], n_owned) : batch.i[s];
+        const std::uint32_t r_j = images ? pairs.receiver(batch.j[s], n_owned) : batch.j[s];
+        Acc* acc_i = r_i < n_owned && active(r_i) ? out + r_i : nullptr;
+        Acc* acc_j = r_j < n_owned && active(r_j) ? out + r_j : nullptr;
+        ++seen.pairs;
+        seen.owned_links += (acc_i != nullptr) + (acc_j != nullptr);
+        if (!batch.in_support[s]) continue;
+        batch.keep(s, kept);
+        receiver_i[kept] = acc_i;
+        receiver_j[kept] = acc_j;
+        ++kept;
+      }
+      batch.count = kept;
+      if (kept > 0) terms(batch);
+      for (std::size_t s = 0; s < kept; ++s) scatter(batch, s, receiver_i[s], receiver_j[s]);
+      batch.count = 0;
+    };
+    for (std::size_t k = block.begin; k < block.end; ++k) {
+      const std::uint32_t i = first[k], j = second[k];
+      if (!active.all() && !(active(i) || active(j))) continue;  // no member at a sync point
+      batch.i[batch.count] = i;
+      batch.j[batch.count] = j;
+      batch.k[batch.count] = k;
+      if (++batch.count == Batch::capacity) flush();
+    }
+    if (batch.count > 0) flush();
+    counts[static_cast<std::size_t>(t)] = seen;
+  });
+  return merge_threads(acc, threads, n_owned, counts);
 }
 
 }  // namespace deflect::solver

@@ -1,0 +1,87 @@
+#pragma once
+// The solid pair terms of solid_pair.hpp (plus the pair geometry and cut-off of pair_loop.hpp),
+// evaluated for a batch of listed pairs at a time, lane by lane, so that the compiler evaluates
+// 2, 4 or 8 pairs per instruction (SSE2, AVX2, AVX-512) instead of one.
+//
+// Why a batch and not the scalar pair function in the loop: the scalar sweep spends ~70 ns per
+// pair on ~190 flops, 4 divisions and a square root, one pair at a time, with the cut-off and the
+// viscosity as unpredictable branches. Here the arithmetic runs in vector lanes with the branches
+// as selects; the engine (for_each_pair_batched) then scatters the batch into the sums in list
+// order, so the sums are formed in the same order as the scalar sweep's.
+//
+// Same numbers on every host: each lane performs the IEEE operations of the scalar reference
+// (solid_pair.hpp with Eigen's left-to-right 3-vector sums) in the same order, the unit is built
+// without contraction into fused multiply-adds and without errno-setting math, and division and
+// square root are correctly rounded at every vector width. The instruction set is picked at run
+// time (best_simd_level), so one generic x86-64 binary uses the host's vector units.
+#include "deflect/solver/kernel.hpp"
+#include "deflect/solver/numerics.hpp"
+
+#include <cstddef>
+#include <cstdint>
+
+namespace deflect::solver::pair {
+
+/// One particle's side as the batch kernel gathers it: plain doubles, formed once per particle per
+/// evaluation (owned and ghosts alike).
+struct BatchSide {
+  double x, y, z;        // [m]
+  double h;              // [m]
+  double vx, vy, vz;     // [m/s]
+  double rho;            // [kg/m^3]
+  double c;              // [m/s] bulk sound speed (viscosity)
+  double p_over_rho2;    // P / rho^2
+  double s_over_rho2[6]; // S / rho^2 (xx yy zz xy xz yz)
+  double damage;         // D in [0, 1]
+  double m;              // [kg] (read by the scatter)
+  double volume;         // [m^3] m / rho (read by the scatter)
+};
+
+/// Up to `capacity` listed pairs. The engine fills i, j, k and count; evaluate_pair_geometry fills
+/// the geometry and cut-off flags; the engine then keeps the slots inside the support (moving
+/// them to the front, in order) and evaluate_solid_batch fills the pair terms of those.
+struct SolidPairBatch {
+  static constexpr std::size_t capacity = 128;
+  std::size_t count = 0;
+  std::uint32_t i[capacity], j[capacity];
+  std::size_t k[capacity];  // the pair's place in the list
+  // Cut-off of the slot: r < extent max(h_i, h_j) (the pair counts), r < extent h_ij (it interacts).
+  std::int64_t in_reach[capacity], in_support[capacity];
+  double rx[capacity], ry[capacity], rz[capacity];  // [m] r_ij = x_i - x_j
+  double r2[capacity];                              // [m^2]
+  double h_ij[capacity];                            // [m] (h_i + h_j) / 2
+  double vx[capacity], vy[capacity], vz[capacity];  // [m/s] v_ij = v_i - v_j
+  double gx[capacity], gy[capacity], gz[capacity];  // grad_i W(r_ij, h_ij) [1/m^4]
+  double fx[capacity], fy[capacity], fz[capacity];  // a_i += m_j f, a_j -= m_i f
+  double energy_i[capacity], energy_j[capacity];    // du_i -= m_j energy_i, du_j -= m_i energy_j
+  double work[capacity];                            // v_ij . grad_i W_ij (continuity)
+  double w[capacity];                               // W(r_ij, h_ij) [1/m^3]
+
+  /// Moves slot `from` to slot `to` (to <= from): the fields the terms are evaluated from.
+  void keep(std::size_t from, std::size_t to) {
+    i[to] = i[from], j[to] = j[from], k[to] = k[from];
+    rx[to] = rx[from], ry[to] = ry[from], rz[to] = rz[from], r2[to] = r2[from], h_ij[to] = h_ij[from];
+  }
+};
+
+/// Vector instruction sets the batch kernel is compiled for.
+enum class SimdLevel { sse2, avx2, avx512 };
+
+const char* simd_level_name(SimdLevel level);
+/// Whether this host's processor (and OS) runs `level`.
+bool simd_level_supported(SimdLevel level);
+/// The widest level this host runs; DEFLECT_SIMD=sse2|avx2|avx512 caps it (never raises it).
+SimdLevel best_simd_level();
+
+/// Fills r_ij, r2, h_ij, in_reach and in_support of every slot of `batch` from sides[i], sides[j]
+/// (positions and h), with the instruction set `level` (which the host must run).
+void evaluate_pair_geometry(KernelType kernel, SimdLevel level, const BatchSide* sides, SolidPairBatch& batch);
+
+/// Fills the pair terms (v_ij, grad W, force, energies, work, W) of every slot of `batch` from its
+/// geometry and sides[i], sides[j], with the instruction set `level`. Identical results at every
+/// level, and equal to pair::solid_pair without artificial stress
+/// (tests/solid/solid_pair_batch_test.cpp).
+void evaluate_solid_batch(KernelType kernel, SimdLevel level, const BatchSide* sides, const ViscosityParameters& viscosity,
+                          SolidPairBatch& batch);
+
+}  // namespace deflect::solver::pair

@@ -1,0 +1,202 @@
+// The batch solid pair kernel (deflect/solver/pair/solid_pair_batch.hpp), compiled three times:
+// for SSE2 (every x86-64), AVX2 and AVX-512F, each a `target` function around the same
+// always-inline lane loop, chosen at run time. This unit is built with -ffp-contract=off (no
+// fused multiply-add: the lanes must round as the scalar reference does), -fno-math-errno (sqrt
+// without its errno branch) and -fno-trapping-math (both arms of a select may be evaluated): without
+// either of the last two GCC leaves the loops scalar (solver/CMakeLists.txt).
+#include "deflect/solver/pair/solid_pair_batch.hpp"
+
+#include "deflect/solver/hydro.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+namespace deflect::solver::pair {
+
+namespace {
+
+// Every expression below is the scalar reference's (solid_pair.hpp, symmetric_times, the engine's
+// geometry and cut-off in pair_loop.hpp) with its operations in the same order: 3-vector sums
+// left to right as Eigen forms them, std::max / std::min as their (a < b) selections. The stress
+// components are read as p.s_over_rho2[k] each time: through a pointer or an array reference to
+// them GCC 12 no longer recognises the loads as gathers and leaves the loop scalar.
+template <class W>
+[[gnu::always_inline]] inline void geometry_lanes(const BatchSide* __restrict sides, SolidPairBatch& __restrict b) {
+  constexpr double extent = W::extent;
+  constexpr double extent2 = extent * extent;
+  const std::size_t count = b.count;
+#pragma omp simd
+  for (std::size_t s = 0; s < count; ++s) {
+    const BatchSide& p = sides[b.i[s]];
+    const BatchSide& q = sides[b.j[s]];
+    const double rx = p.x - q.x, ry = p.y - q.y, rz = p.z - q.z;
+    const double r2 = rx * rx + ry * ry + rz * rz;
+    const double h_max = p.h > q.h ? p.h : q.h;
+    const double reach = extent * h_max;
+    const double h_ij = 0.5 * (p.h + q.h);
+    b.in_reach[s] = r2 < reach * reach;
+    b.in_support[s] = r2 < extent2 * h_ij * h_ij;
+    b.rx[s] = rx;
+    b.ry[s] = ry;
+    b.rz[s] = rz;
+    b.r2[s] = r2;
+    b.h_ij[s] = h_ij;
+  }
+}
+
+template <class W>
+[[gnu::always_inline]] inline void terms_lanes(const BatchSide* __restrict sides, const ViscosityParameters& viscosity,
+                                               SolidPairBatch& __restrict b) {
+  const std::size_t count = b.count;
+#pragma omp simd
+  for (std::size_t s = 0; s < count; ++s) {
+    const BatchSide& p = sides[b.i[s]];
+    const BatchSide& q = sides[b.j[s]];
+    const double rx = b.rx[s], ry = b.ry[s], rz = b.rz[s], r2 = b.r2[s], h_ij = b.h_ij[s];
+    const double r = std::sqrt(r2);
+
+    const double factor = W::gradient_factor(r, h_ij);
+    const double gx = rx * factor, gy = ry * factor, gz = rz * factor;
+    const double vx = p.vx - q.vx, vy = p.vy - q.vy, vz = p.vz - q.vz;
+    const double vr = vx * rx + vy * ry + vz * rz;
+    const ViscousTerm viscous = monaghan_gingold(viscosity, vr, r2, h_ij, p.c, q.c, p.rho, q.rho);
+
+    // Pair damage coupling (solid_pair.hpp): evaluated in every lane, selected where it applies.
+    const double d_max = p.damage < q.damage ? q.damage : p.damage;
+    const double ex = rx / r, ey = ry / r, ez = rz / r;
+    const double nx = ((p.s_over_rho2[0] * ex + p.s_over_rho2[3] * ey) + p.s_over_rho2[4] * ez) + ((q.s_over_rho2[0] * ex + q.s_over_rho2[3] * ey) + q.s_over_rho2[4] * ez);
+    const double ny = ((p.s_over_rho2[3] * ex + p.s_over_rho2[1] * ey) + p.s_over_rho2[5] * ez) + ((q.s_over_rho2[3] * ex + q.s_over_rho2[1] * ey) + q.s_over_rho2[5] * ez);
+    const double nz = ((p.s_over_rho2[4] * ex + p.s_over_rho2[5] * ey) + p.s_over_rho2[2] * ez) + ((q.s_over_rho2[4] * ex + q.s_over_rho2[5] * ey) + q.s_over_rho2[2] * ez);
+    const double normal = (ex * nx + ey * ny + ez * nz) - (p.p_over_rho2 + q.p_over_rho2);
+    const double damaged = 1.0 - (1.0 < d_max ? 1.0 : d_max);
+    const double coupling = ((d_max > 0.0) & (r > 0.0) & (normal > 0.0)) ? damaged : 1.0;
+
+    const double aix = coupling * ((p.s_over_rho2[0] * gx + p.s_over_rho2[3] * gy) + p.s_over_rho2[4] * gz) - p.p_over_rho2 * gx;
+    const double aiy = coupling * ((p.s_over_rho2[3] * gx + p.s_over_rho2[1] * gy) + p.s_over_rho2[5] * gz) - p.p_over_rho2 * gy;
+    const double aiz = coupling * ((p.s_over_rho2[4] * gx + p.s_over_rho2[5] * gy) + p.s_over_rho2[2] * gz) - p.p_over_rho2 * gz;
+    const double ajx = coupling * ((q.s_over_rho2[0] * gx + q.s_over_rho2[3] * gy) + q.s_over_rho2[4] * gz) - q.p_over_rho2 * gx;
+    const double ajy = coupling * ((q.s_over_rho2[3] * gx + q.s_over_rho2[1] * gy) + q.s_over_rho2[5] * gz) - q.p_over_rho2 * gy;
+    const double ajz = coupling * ((q.s_over_rho2[4] * gx + q.s_over_rho2[5] * gy) + q.s_over_rho2[2] * gz) - q.p_over_rho2 * gz;
+    const double minus_pi = -viscous.pi;
+    const double shx = minus_pi * gx, shy = minus_pi * gy, shz = minus_pi * gz;
+    const double hx = 0.5 * shx, hy = 0.5 * shy, hz = 0.5 * shz;
+
+    b.vx[s] = vx;
+    b.vy[s] = vy;
+    b.vz[s] = vz;
+    b.gx[s] = gx;
+    b.gy[s] = gy;
+    b.gz[s] = gz;
+    b.fx[s] = (aix + ajx) + shx;
+    b.fy[s] = (aiy + ajy) + shy;
+    b.fz[s] = (aiz + ajz) + shz;
+    b.energy_i[s] = vx * (aix + hx) + vy * (aiy + hy) + vz * (aiz + hz);
+    b.energy_j[s] = vx * (ajx + hx) + vy * (ajy + hy) + vz * (ajz + hz);
+    b.work[s] = vx * gx + vy * gy + vz * gz;
+    b.w[s] = W::value(r, h_ij);
+  }
+}
+
+// One function per instruction set around the same lane loops; GCC vectorises each for its target.
+struct Geometry {
+  template <class W>
+  [[gnu::always_inline]] static void run(const BatchSide* sides, const ViscosityParameters&, SolidPairBatch& b) {
+    geometry_lanes<W>(sides, b);
+  }
+};
+struct Terms {
+  template <class W>
+  [[gnu::always_inline]] static void run(const BatchSide* sides, const ViscosityParameters& viscosity, SolidPairBatch& b) {
+    terms_lanes<W>(sides, viscosity, b);
+  }
+};
+
+template <class Pass, class W>
+void run_sse2(const BatchSide* sides, const ViscosityParameters& viscosity, SolidPairBatch& b) {
+  Pass::template run<W>(sides, viscosity, b);
+}
+template <class Pass, class W>
+__attribute__((target("avx2"))) void run_avx2(const BatchSide* sides, const ViscosityParameters& viscosity,
+                                              SolidPairBatch& b) {
+  Pass::template run<W>(sides, viscosity, b);
+}
+template <class Pass, class W>
+__attribute__((target("avx512f"))) void run_avx512(const BatchSide* sides, const ViscosityParameters& viscosity,
+                                                   SolidPairBatch& b) {
+  Pass::template run<W>(sides, viscosity, b);
+}
+
+template <class Pass>
+void dispatch(KernelType kernel, SimdLevel level, const BatchSide* sides, const ViscosityParameters& viscosity,
+              SolidPairBatch& batch) {
+  with_kernel(kernel, [&](auto W) {
+    using Kernel = decltype(W);
+    switch (level) {
+      case SimdLevel::avx512: return run_avx512<Pass, Kernel>(sides, viscosity, batch);
+      case SimdLevel::avx2: return run_avx2<Pass, Kernel>(sides, viscosity, batch);
+      case SimdLevel::sse2: break;
+    }
+    run_sse2<Pass, Kernel>(sides, viscosity, batch);
+  });
+}
+
+SimdLevel host_simd_level() {
+  __builtin_cpu_init();
+  SimdLevel level = SimdLevel::sse2;
+  if (__builtin_cpu_supports("avx2")) level = SimdLevel::avx2;
+  if (__builtin_cpu_supports("avx512f")) level = SimdLevel::avx512;
+  if (const char* cap = std::getenv("DEFLECT_SIMD"); cap != nullptr && *cap != '\0') {
+    SimdLevel asked;
+    if (std::strcmp(cap, "sse2") == 0) {
+      asked = SimdLevel::sse2;
+    } else if (std::strcmp(cap, "avx2") == 0) {
+      asked = SimdLevel::avx2;
+    } else if (std::strcmp(cap, "avx512") == 0) {
+      asked = SimdLevel::avx512;
+    } else {
+      throw std::invalid_argument("DEFLECT_SIMD=" + std::string(cap) + ": expected sse2, avx2 or avx512");
+    }
+    if (static_cast<int>(asked) < static_cast<int>(level)) level = asked;
+  }
+  return level;
+}
+
+}  // namespace
+
+const char* simd_level_name(SimdLevel level) {
+  switch (level) {
+    case SimdLevel::avx2: return "avx2";
+    case SimdLevel::avx512: return "avx512";
+    case SimdLevel::sse2: break;
+  }
+  return "sse2";
+}
+
+bool simd_level_supported(SimdLevel level) {
+  __builtin_cpu_init();
+  switch (level) {
+    case SimdLevel::avx2: return __builtin_cpu_supports("avx2");
+    case SimdLevel::avx512: return __builtin_cpu_supports("avx512f");
+    case SimdLevel::sse2: break;
+  }
+  return true;
+}
+
+SimdLevel best_simd_level() {
+  static const SimdLevel level = host_simd_level();
+  return level;
+}
+
+void evaluate_pair_geometry(KernelType kernel, SimdLevel level, const BatchSide* sides, SolidPairBatch& batch) {
+  dispatch<Geometry>(kernel, level, sides, ViscosityParameters{}, batch);
+}
+
+void evaluate_solid_batch(KernelType kernel, SimdLevel level, const BatchSide* sides, const ViscosityParameters& viscosity,
+                          SolidPairBatch& batch) {
+  dispatch<Terms>(kernel, level, sides, viscosity, batch);
+}
+
+}  // namespace deflect::solver::pair
