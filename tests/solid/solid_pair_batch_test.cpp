@@ -83,8 +83,14 @@ TEST_CASE("batch solid pair kernel equals pair::solid_pair bit for bit at every 
   viscosity.linear = 1.5;
   viscosity.quadratic = 0.75;
 
-  for (KernelType type : {KernelType::cubic_spline, KernelType::quintic_spline, KernelType::wendland_c4}) {
+  // The same state without damage, for the kernel variant that leaves the coupling out.
+  std::vector<pair::BatchSide> intact = sides;
+  for (auto& side : intact) side.damage = 0.0;
+
+  for (auto [type, any_damage] : {std::pair{KernelType::cubic_spline, true}, std::pair{KernelType::quintic_spline, true},
+                                  std::pair{KernelType::wendland_c4, true}, std::pair{KernelType::cubic_spline, false}}) {
     const Kernel kernel(type);
+    const std::vector<pair::BatchSide>& state = any_damage ? sides : intact;
     std::size_t compared = 0, mismatched = 0, damaged = 0, levels_run = 0;
     double worst = 0.0;  // largest relative difference to the reference over the force components
     for (pair::SimdLevel level : kLevels) {
@@ -97,10 +103,10 @@ TEST_CASE("batch solid pair kernel equals pair::solid_pair bit for bit at every 
           batch.i[s] = pairs.first[begin + s];
           batch.j[s] = pairs.second[begin + s];
         }
-        pair::evaluate_pair_geometry(type, level, sides.data(), batch);
+        pair::evaluate_pair_geometry(type, level, state.data(), batch);
         // The terms are evaluated for every slot here (the engine evaluates only those in the
         // support), so that the geometry of all of them is compared as well.
-        pair::evaluate_solid_batch(type, level, sides.data(), viscosity, batch);
+        pair::evaluate_solid_batch(type, level, state.data(), viscosity, any_damage, batch);
         for (std::size_t s = 0; s < batch.count; ++s) {
           const std::uint32_t i = batch.i[s], j = batch.j[s];
           // The reference: the scalar engine's geometry and cut-off and pair::solid_pair.
@@ -118,7 +124,7 @@ TEST_CASE("batch solid pair kernel equals pair::solid_pair bit for bit at every 
           const Vec3 grad_w = r_ij * kernel.gradient_factor(r, h_ij);
           pair::SolidSide a, b;
           for (auto [out, k] : {std::pair{&a, i}, std::pair{&b, j}}) {
-            const pair::BatchSide& in = sides[k];
+            const pair::BatchSide& in = state[k];
             out->v = Vec3(in.vx, in.vy, in.vz);
             out->m = in.m, out->rho = in.rho, out->volume = in.volume, out->c = in.c;
             out->P_over_rho2 = in.p_over_rho2;
@@ -143,12 +149,12 @@ TEST_CASE("batch solid pair kernel equals pair::solid_pair bit for bit at every 
         }
       }
     }
-    std::cout << "batch kernel (" << kernel_name(type) << ", " << levels_run << " SIMD levels on this host, best "
+    std::cout << "batch kernel (" << kernel_name(type) << (any_damage ? ", damaged state" : ", no damage") << ", " << levels_run << " SIMD levels on this host, best "
               << pair::simd_level_name(pair::best_simd_level()) << "): " << compared << " pair evaluations, " << mismatched
               << " not bit-identical to pair::solid_pair, worst relative force difference " << worst << "\n";
     CHECK(levels_run >= 1);
     CHECK(compared > 10000);
-    CHECK(damaged > 1000);  // the damage coupling was exercised
+    CHECK((damaged > 1000) == any_damage);  // the damage coupling was exercised (or is absent)
     CHECK(mismatched == 0);
     CHECK(worst == 0.0);
   }
@@ -158,8 +164,14 @@ TEST_CASE("batched solid sweep equals the scalar sweep bit for bit (all and some
           "[pairs][simd][conservation]") {
   for (bool correct : {false, true}) {
     for (bool some_active : {false, true}) {
+     for (bool damage : {true, false}) {
       ParticleStore batched = disordered_state(8, 5);
       ParticleStore scalar = disordered_state(8, 5);
+      if (!damage) {
+        for (auto* store : {&batched, &scalar}) {
+          for (auto& d : store->get<field::Damage>()) d = 0.0;
+        }
+      }
       PairList pairs;
       find_pairs(batched.get<field::Position>(), batched.get<field::SmoothingLength>(), batched.n_owned(), 2.0 * 1.2, pairs);
       NumericsConfig numerics;
@@ -210,7 +222,7 @@ TEST_CASE("batched solid sweep equals the scalar sweep bit for bit (all and some
       }
       const double momentum_error = momentum_rate.norm() / momentum_scale;
       std::cout << "batched vs scalar sweep (correction " << correct << ", " << (some_active ? "1/4" : "all")
-                << " active): " << checked << " particles, " << differing << " differ; " << visited
+                << " active, " << (damage ? "damaged" : "no damage") << "): " << checked << " particles, " << differing << " differ; " << visited
                 << " exchange records, " << exchange_differing << " differ; |sum m a| / scale = " << momentum_error
                 << "\n";
       CHECK(checked > 100);
@@ -218,6 +230,7 @@ TEST_CASE("batched solid sweep equals the scalar sweep bit for bit (all and some
       CHECK(differing == 0);
       CHECK(exchange_differing == 0);
       if (!some_active) CHECK(momentum_error < 1e-13);  // every pair summed into both members
+     }
     }
   }
 }

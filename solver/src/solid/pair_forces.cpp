@@ -150,8 +150,8 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
 // scattered in list order by the same add_pair. No artificial stress.
 template <bool Correct, class W>
 PairCounts solid_sweep_batched(ParticleStore& store, const PairList& pairs, const std::vector<pair::BatchSide>& sides,
-                               const NumericsConfig& numerics, pair::SimdLevel level, ActiveParticles active,
-                               PairExchange* exchange, W) {
+                               bool any_damage, const NumericsConfig& numerics, pair::SimdLevel level,
+                               ActiveParticles active, PairExchange* exchange, W) {
   using Sum = SolidSum<Correct>;
   auto& sums = thread_scratch<PairAccumulators<Sum>>();
   if (exchange) exchange->prepare(pairs.size());
@@ -159,7 +159,9 @@ PairCounts solid_sweep_batched(ParticleStore& store, const PairList& pairs, cons
   const PairCounts counts = for_each_pair_batched<pair::SolidPairBatch>(
       pairs, store.n_owned(), sums,
       [&](pair::SolidPairBatch& batch) { pair::evaluate_pair_geometry(W::type, level, side, batch); },
-      [&](pair::SolidPairBatch& batch) { pair::evaluate_solid_batch(W::type, level, side, numerics.viscosity, batch); },
+      [&](pair::SolidPairBatch& batch) {
+        pair::evaluate_solid_batch(W::type, level, side, numerics.viscosity, any_damage, batch);
+      },
       [&](const pair::SolidPairBatch& b, std::size_t s, Sum* acc_i, Sum* acc_j) __attribute__((always_inline)) {
         const Vec3 force(b.fx[s], b.fy[s], b.fz[s]);
         const Vec3 v_ij(b.vx[s], b.vy[s], b.vz[s]);
@@ -219,10 +221,11 @@ PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const 
       s.m = m[i];
       s.volume = m[i] / rho[i];
     });
+    const bool any_damage = std::any_of(D.begin(), D.begin() + static_cast<std::ptrdiff_t>(n_all), [](double d) { return d > 0.0; });
     return with_kernel(kernel.type(), [&](auto W) {
       return numerics.correct_velocity_gradient
-                 ? solid_sweep_batched<true>(store, pairs, sides, numerics, level, active, exchange, W)
-                 : solid_sweep_batched<false>(store, pairs, sides, numerics, level, active, exchange, W);
+                 ? solid_sweep_batched<true>(store, pairs, sides, any_damage, numerics, level, active, exchange, W)
+                 : solid_sweep_batched<false>(store, pairs, sides, any_damage, numerics, level, active, exchange, W);
     });
   }
   auto& sides = thread_scratch<std::vector<pair::SolidSide>>();

@@ -47,7 +47,9 @@ template <class W>
   }
 }
 
-template <class W>
+// Damage = false: no particle of the sweep is damaged, the coupling is exactly 1 and its
+// divisions and selects are not compiled in (1 * x is x: the same bits).
+template <class W, bool Damage>
 [[gnu::always_inline]] inline void terms_lanes(const BatchSide* __restrict sides, const ViscosityParameters& viscosity,
                                                SolidPairBatch& __restrict b) {
   const std::size_t count = b.count;
@@ -65,14 +67,20 @@ template <class W>
     const ViscousTerm viscous = monaghan_gingold(viscosity, vr, r2, h_ij, p.c, q.c, p.rho, q.rho);
 
     // Pair damage coupling (solid_pair.hpp): evaluated in every lane, selected where it applies.
-    const double d_max = p.damage < q.damage ? q.damage : p.damage;
-    const double ex = rx / r, ey = ry / r, ez = rz / r;
-    const double nx = ((p.s_over_rho2[0] * ex + p.s_over_rho2[3] * ey) + p.s_over_rho2[4] * ez) + ((q.s_over_rho2[0] * ex + q.s_over_rho2[3] * ey) + q.s_over_rho2[4] * ez);
-    const double ny = ((p.s_over_rho2[3] * ex + p.s_over_rho2[1] * ey) + p.s_over_rho2[5] * ez) + ((q.s_over_rho2[3] * ex + q.s_over_rho2[1] * ey) + q.s_over_rho2[5] * ez);
-    const double nz = ((p.s_over_rho2[4] * ex + p.s_over_rho2[5] * ey) + p.s_over_rho2[2] * ez) + ((q.s_over_rho2[4] * ex + q.s_over_rho2[5] * ey) + q.s_over_rho2[2] * ez);
-    const double normal = (ex * nx + ey * ny + ez * nz) - (p.p_over_rho2 + q.p_over_rho2);
-    const double damaged = 1.0 - (1.0 < d_max ? 1.0 : d_max);
-    const double coupling = ((d_max > 0.0) & (r > 0.0) & (normal > 0.0)) ? damaged : 1.0;
+    double coupling = 1.0;
+    if constexpr (Damage) {
+      const double d_max = p.damage < q.damage ? q.damage : p.damage;
+      const double ex = rx / r, ey = ry / r, ez = rz / r;
+      const double nx = ((p.s_over_rho2[0] * ex + p.s_over_rho2[3] * ey) + p.s_over_rho2[4] * ez) +
+                        ((q.s_over_rho2[0] * ex + q.s_over_rho2[3] * ey) + q.s_over_rho2[4] * ez);
+      const double ny = ((p.s_over_rho2[3] * ex + p.s_over_rho2[1] * ey) + p.s_over_rho2[5] * ez) +
+                        ((q.s_over_rho2[3] * ex + q.s_over_rho2[1] * ey) + q.s_over_rho2[5] * ez);
+      const double nz = ((p.s_over_rho2[4] * ex + p.s_over_rho2[5] * ey) + p.s_over_rho2[2] * ez) +
+                        ((q.s_over_rho2[4] * ex + q.s_over_rho2[5] * ey) + q.s_over_rho2[2] * ez);
+      const double normal = (ex * nx + ey * ny + ez * nz) - (p.p_over_rho2 + q.p_over_rho2);
+      const double damaged = 1.0 - (1.0 < d_max ? 1.0 : d_max);
+      coupling = ((d_max > 0.0) & (r > 0.0) & (normal > 0.0)) ? damaged : 1.0;
+    }
 
     const double aix = coupling * ((p.s_over_rho2[0] * gx + p.s_over_rho2[3] * gy) + p.s_over_rho2[4] * gz) - p.p_over_rho2 * gx;
     const double aiy = coupling * ((p.s_over_rho2[3] * gx + p.s_over_rho2[1] * gy) + p.s_over_rho2[5] * gz) - p.p_over_rho2 * gy;
@@ -107,10 +115,11 @@ struct Geometry {
     geometry_lanes<W>(sides, b);
   }
 };
+template <bool Damage>
 struct Terms {
   template <class W>
   [[gnu::always_inline]] static void run(const BatchSide* sides, const ViscosityParameters& viscosity, SolidPairBatch& b) {
-    terms_lanes<W>(sides, viscosity, b);
+    terms_lanes<W, Damage>(sides, viscosity, b);
   }
 };
 
@@ -195,8 +204,12 @@ void evaluate_pair_geometry(KernelType kernel, SimdLevel level, const BatchSide*
 }
 
 void evaluate_solid_batch(KernelType kernel, SimdLevel level, const BatchSide* sides, const ViscosityParameters& viscosity,
-                          SolidPairBatch& batch) {
-  dispatch<Terms>(kernel, level, sides, viscosity, batch);
+                          bool any_damage, SolidPairBatch& batch) {
+  if (any_damage) {
+    dispatch<Terms<true>>(kernel, level, sides, viscosity, batch);
+  } else {
+    dispatch<Terms<false>>(kernel, level, sides, viscosity, batch);
+  }
 }
 
 }  // namespace deflect::solver::pair

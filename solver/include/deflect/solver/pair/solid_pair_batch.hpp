@@ -78,10 +78,11 @@ SimdLevel best_simd_level();
 void evaluate_pair_geometry(KernelType kernel, SimdLevel level, const BatchSide* sides, SolidPairBatch& batch);
 
 /// Fills the pair terms (v_ij, grad W, force, energies, work, W) of every slot of `batch` from its
-/// geometry and sides[i], sides[j], with the instruction set `level`. Identical results at every
+/// geometry and sides[i], sides[j], with the instruction set `level`. `any_damage` false promises
+/// that no side has D > 0 (the damage coupling is then not evaluated). Identical results at every
 /// level, and equal to pair::solid_pair without artificial stress
 /// (tests/solid/solid_pair_batch_test.cpp).
 void evaluate_solid_batch(KernelType kernel, SimdLevel level, const BatchSide* sides, const ViscosityParameters& viscosity,
-                          SolidPairBatch& batch);
+                          bool any_damage, SolidPairBatch& batch);
 
 }  // namespace deflect::solver::pair
