@@ -34,26 +34,8 @@ SymTensor artificial_stress(const SymTensor& S, double P, double rho, double eps
   return to_sym(R);
 }
 
-struct Empty {};
-
 template <bool Correct>
-struct SolidSum {
-  Vec3 a = Vec3::Zero();
-  double du = 0.0, drho = 0.0, kernel_density = 0.0;
-  Matrix3 gradient = Matrix3::Zero();
-  [[no_unique_address]] std::conditional_t<Correct, Matrix3, Empty> correction{};
-  SolidSum() {
-    if constexpr (Correct) correction.setZero();
-  }
-  void merge(const SolidSum& o) {
-    a += o.a;
-    du += o.du;
-    drho += o.drho;
-    kernel_density += o.kernel_density;
-    gradient += o.gradient;
-    if constexpr (Correct) correction += o.correction;
-  }
-};
+using SolidSum = pair::SolidSums<Correct>;
 
 // det M > 0.1: the stress rate takes the corrected gradient only from a well-filled
 // neighbourhood (NumericsConfig::correct_velocity_gradient).
@@ -65,10 +47,12 @@ template <bool Correct, bool MemberI>
 [[gnu::always_inline]] inline void add_pair(SolidSum<Correct>& acc, double m_other, double volume_other, const Vec3& force,
                                             double energy, double work, double w, const Vec3& v_ij, const Vec3& r_ij,
                                             const Vec3& grad_w) {
-  if constexpr (MemberI) {
-    acc.a += m_other * force;
-  } else {
-    acc.a -= m_other * force;
+  for (int c = 0; c < 3; ++c) {
+    if constexpr (MemberI) {
+      acc.a[c] += m_other * force[c];
+    } else {
+      acc.a[c] -= m_other * force[c];
+    }
   }
   acc.du -= m_other * energy;
   acc.drho += m_other * work;
@@ -92,16 +76,17 @@ void write_sums(ParticleStore& store, const PairAccumulators<SolidSum<Correct>>&
   parallel_for(store.n_owned(), [&](std::size_t i) {
     if (!active(i)) return;
     const SolidSum<Correct>& s = sums[i];
-    a[i] = s.a;
+    a[i] = Vec3(s.a[0], s.a[1], s.a[2]);
     du[i] = s.du;
     drho[i] = s.drho;
     kernel_density[i] = m[i] * W::value(0.0, h[i]) + s.kernel_density;
     divv[i] = -drho[i] / rho[i];
+    const Matrix3 gradient = Eigen::Map<const Matrix3>(s.gradient);
     // The raw sum equals (true gradient) M_i; undo M_i where it is well conditioned.
     if constexpr (Correct) {
-      grad_v[i] = pair::corrected_gradient(s.gradient, s.correction, kSolidGradientMinDeterminant, false);
+      grad_v[i] = pair::corrected_gradient(gradient, Eigen::Map<const Matrix3>(s.correction), kSolidGradientMinDeterminant, false);
     } else {
-      grad_v[i] = s.gradient;
+      grad_v[i] = gradient;
     }
   });
 }
@@ -147,7 +132,8 @@ PairCounts solid_sweep(ParticleStore& store, const PairList& pairs, const std::v
 }
 
 // The batched sweep: pair terms from pair::evaluate_solid_batch (several pairs per instruction),
-// scattered in list order by the same add_pair. No artificial stress.
+// scattered in list order by pair::scatter_solid_batch (add_pair's operations, 4 per instruction).
+// No artificial stress.
 template <bool Correct, class W>
 PairCounts solid_sweep_batched(ParticleStore& store, const PairList& pairs, const std::vector<pair::BatchSide>& sides,
                                bool any_damage, const NumericsConfig& numerics, pair::SimdLevel level,
@@ -162,16 +148,13 @@ PairCounts solid_sweep_batched(ParticleStore& store, const PairList& pairs, cons
       [&](pair::SolidPairBatch& batch) {
         pair::evaluate_solid_batch(W::type, level, side, numerics.viscosity, any_damage, batch);
       },
-      [&](const pair::SolidPairBatch& b, std::size_t s, Sum* acc_i, Sum* acc_j) __attribute__((always_inline)) {
-        const Vec3 force(b.fx[s], b.fy[s], b.fz[s]);
-        const Vec3 v_ij(b.vx[s], b.vy[s], b.vz[s]);
-        const Vec3 r_ij(b.rx[s], b.ry[s], b.rz[s]);
-        const Vec3 grad_w(b.gx[s], b.gy[s], b.gz[s]);
-        if (exchange) exchange->record(b.k[s], force, -b.energy_i[s], -b.energy_j[s]);
-        const pair::BatchSide& si = side[b.i[s]];
-        const pair::BatchSide& sj = side[b.j[s]];
-        if (acc_i) add_pair<Correct, true>(*acc_i, sj.m, sj.volume, force, b.energy_i[s], b.work[s], b.w[s], v_ij, r_ij, grad_w);
-        if (acc_j) add_pair<Correct, false>(*acc_j, si.m, si.volume, force, b.energy_j[s], b.work[s], b.w[s], v_ij, r_ij, grad_w);
+      [&](const pair::SolidPairBatch& b, Sum* const* receiver_i, Sum* const* receiver_j) {
+        if (exchange) {
+          for (std::size_t s = 0; s < b.count; ++s) {
+            exchange->record(b.k[s], Vec3(b.fx[s], b.fy[s], b.fz[s]), -b.energy_i[s], -b.energy_j[s]);
+          }
+        }
+        pair::scatter_solid_batch(level, b, side, receiver_i, receiver_j);
       },
       active);
   write_sums<Correct, W>(store, sums, active);

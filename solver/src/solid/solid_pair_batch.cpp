@@ -9,6 +9,7 @@
 #include "deflect/solver/hydro.hpp"
 
 #include <cmath>
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
@@ -105,6 +106,99 @@ template <class W, bool Damage>
     b.energy_j[s] = vx * (ajx + hx) + vy * (ajy + hy) + vz * (ajz + hz);
     b.work[s] = vx * gx + vy * gy + vz * gz;
     b.w[s] = W::value(r, h_ij);
+  }
+}
+
+// The scatter: GCC vector extensions, which each target function lowers to its own width (two
+// SSE2 halves, one AVX register). Lane by lane these are add_pair's operations (pair_forces.cpp):
+// x - y is computed as x + (-y), which IEEE arithmetic rounds identically, and m (-e) = -(m e).
+using v4d = double __attribute__((vector_size(32)));
+using v2d = double __attribute__((vector_size(16)));
+
+// Vectors go by reference: by value a 32-byte vector would change the calling convention between
+// the SSE2 and the AVX2 functions (GCC's -Wpsabi), although everything here is inlined.
+// Adds v to the consecutive doubles of `sums` that start at byte `offset` (a and du; drho and the
+// kernel density): through the struct's bytes, as they span two members.
+template <class V, class Sums>
+[[gnu::always_inline]] inline void add_into(Sums& sums, std::size_t offset, const V& v) {
+  unsigned char* bytes = reinterpret_cast<unsigned char*>(&sums) + offset;
+  V sum;
+  std::memcpy(&sum, bytes, sizeof sum);
+  sum += v;
+  std::memcpy(bytes, &sum, sizeof sum);
+}
+template <class V>
+[[gnu::always_inline]] inline void subtract_product_from(double* p, const V& a, const V& b) {
+  V sum;
+  std::memcpy(&sum, p, sizeof sum);
+  sum -= a * b;
+  std::memcpy(p, &sum, sizeof sum);
+}
+
+/// out -= (s u) (x) g for a column-major 3x3 out: out[3c + r] -= (s u_r) g_c.
+[[gnu::always_inline]] inline void subtract_outer9(double* out, double s, double u0, double u1, double u2, const v4d& g_lo,
+                                                   const v4d& g_hi, double g2) {
+  const double a0 = s * u0, a1 = s * u1, a2 = s * u2;
+  const v4d a_lo = {a0, a1, a2, a0};
+  const v4d a_hi = {a1, a2, a0, a1};
+  subtract_product_from(out, a_lo, g_lo);
+  subtract_product_from(out + 4, a_hi, g_hi);
+  out[8] -= a2 * g2;
+}
+
+template <bool Correct>
+constexpr bool kContiguousHeads = offsetof(SolidSums<Correct>, du) == offsetof(SolidSums<Correct>, a) + 3 * sizeof(double) &&
+                                  offsetof(SolidSums<Correct>, kernel_density) == offsetof(SolidSums<Correct>, drho) + sizeof(double);
+static_assert(kContiguousHeads<false> && kContiguousHeads<true>, "add_into spans a and du, drho and kernel_density");
+
+template <bool Correct>
+[[gnu::always_inline]] inline void scatter_lanes(const SolidPairBatch& b, const BatchSide* sides,
+                                                 SolidSums<Correct>* const* receiver_i,
+                                                 SolidSums<Correct>* const* receiver_j) {
+  for (std::size_t s = 0; s < b.count; ++s) {
+    const double g0 = b.gx[s], g1 = b.gy[s], g2 = b.gz[s];
+    const v4d g_lo = {g0, g0, g0, g1};
+    const v4d g_hi = {g1, g1, g2, g2};
+    const v2d work_w = {b.work[s], b.w[s]};
+    if (SolidSums<Correct>* acc = receiver_i[s]) {
+      const BatchSide& other = sides[b.j[s]];
+      const double m = other.m;
+      const v4d head = {m * b.fx[s], m * b.fy[s], m * b.fz[s], -(m * b.energy_i[s])};
+      add_into(*acc, offsetof(SolidSums<Correct>, a), head);  // a += m f, du -= m e
+      add_into(*acc, offsetof(SolidSums<Correct>, drho), v2d(m * work_w));
+      subtract_outer9(acc->gradient, other.volume, b.vx[s], b.vy[s], b.vz[s], g_lo, g_hi, g2);
+      if constexpr (Correct) subtract_outer9(acc->correction, other.volume, b.rx[s], b.ry[s], b.rz[s], g_lo, g_hi, g2);
+    }
+    if (SolidSums<Correct>* acc = receiver_j[s]) {
+      const BatchSide& other = sides[b.i[s]];
+      const double m = other.m;
+      const v4d head = {-(m * b.fx[s]), -(m * b.fy[s]), -(m * b.fz[s]), -(m * b.energy_j[s])};
+      add_into(*acc, offsetof(SolidSums<Correct>, a), head);  // a -= m f, du -= m e
+      add_into(*acc, offsetof(SolidSums<Correct>, drho), v2d(m * work_w));
+      subtract_outer9(acc->gradient, other.volume, b.vx[s], b.vy[s], b.vz[s], g_lo, g_hi, g2);
+      if constexpr (Correct) subtract_outer9(acc->correction, other.volume, b.rx[s], b.ry[s], b.rz[s], g_lo, g_hi, g2);
+    }
+  }
+}
+
+template <bool Correct>
+void scatter_sse2(const SolidPairBatch& b, const BatchSide* sides, SolidSums<Correct>* const* ri, SolidSums<Correct>* const* rj) {
+  scatter_lanes<Correct>(b, sides, ri, rj);
+}
+template <bool Correct>
+__attribute__((target("avx2"))) void scatter_avx2(const SolidPairBatch& b, const BatchSide* sides,
+                                                  SolidSums<Correct>* const* ri, SolidSums<Correct>* const* rj) {
+  scatter_lanes<Correct>(b, sides, ri, rj);
+}
+
+template <bool Correct>
+void scatter_dispatch(SimdLevel level, const SolidPairBatch& b, const BatchSide* sides, SolidSums<Correct>* const* ri,
+                      SolidSums<Correct>* const* rj) {
+  // AVX-512 has nothing wider to offer 3x3 blocks: it takes the AVX2 form.
+  if (level == SimdLevel::sse2) {
+    scatter_sse2<Correct>(b, sides, ri, rj);
+  } else {
+    scatter_avx2<Correct>(b, sides, ri, rj);
   }
 }
 
@@ -210,6 +304,15 @@ void evaluate_solid_batch(KernelType kernel, SimdLevel level, const BatchSide* s
   } else {
     dispatch<Terms<false>>(kernel, level, sides, viscosity, batch);
   }
+}
+
+void scatter_solid_batch(SimdLevel level, const SolidPairBatch& batch, const BatchSide* sides,
+                         SolidSums<false>* const* receiver_i, SolidSums<false>* const* receiver_j) {
+  scatter_dispatch<false>(level, batch, sides, receiver_i, receiver_j);
+}
+void scatter_solid_batch(SimdLevel level, const SolidPairBatch& batch, const BatchSide* sides,
+                         SolidSums<true>* const* receiver_i, SolidSums<true>* const* receiver_j) {
+  scatter_dispatch<true>(level, batch, sides, receiver_i, receiver_j);
 }
 
 }  // namespace deflect::solver::pair

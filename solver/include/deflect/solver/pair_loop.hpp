@@ -175,8 +175,9 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
 /// slot); geometry(batch) computes every slot's r_ij and its cut-off flags in_reach
 /// (r < extent max(h_i, h_j)) and in_support (r < extent h_ij), for_each_pair's two tests; the
 /// engine counts the slots in reach, keeps those in the support (in order, batch.keep), and
-/// terms(batch) evaluates only those; then scatter(batch, slot, acc_i, acc_j) visits them in list
-/// order. The sums are formed in list order, exactly as for_each_pair forms them.
+/// terms(batch) evaluates only those; then scatter(batch, receiver_i, receiver_j) adds them slot
+/// after slot (receiver_x[s]: the slot's member's accumulator, or nullptr). The sums are formed in
+/// list order, exactly as for_each_pair forms them.
 template <class Batch, class Acc, class GeometryFn, class TermsFn, class ScatterFn>
 PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, PairAccumulators<Acc>& acc,
                                  GeometryFn&& geometry, TermsFn&& terms, ScatterFn&& scatter, ActiveParticles active = {}) {
@@ -215,8 +216,10 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
         ++kept;
       }
       batch.count = kept;
-      if (kept > 0) terms(batch);
-      for (std::size_t s = 0; s < kept; ++s) scatter(batch, s, receiver_i[s], receiver_j[s]);
+      if (kept > 0) {
+        terms(batch);
+        scatter(batch, static_cast<Acc* const*>(receiver_i), static_cast<Acc* const*>(receiver_j));
+      }
       batch.count = 0;
     };
     for (std::size_t k = block.begin; k < block.end; ++k) {

@@ -17,14 +17,17 @@ using Matrix3 = Eigen::Matrix3d;
 /// written with v_ij = v_i - v_j, r_ij = x_i - x_j and grad_w = grad_i W_ij (for particle j,
 /// grad_j W_ji = -grad_w and v_ji = -v_ij, so the product is the same).
 /// M -= (s a) b^T, written out: Eigen's expression for it is not inlined into the pair loops.
-[[gnu::always_inline]] inline void subtract_outer(Matrix3& m, double s, const Vec3& a, const Vec3& b) {
-  double* out = m.data();  // column-major: m(r, c) = out[r + 3 c]
+[[gnu::always_inline]] inline void subtract_outer(double* out, double s, const Vec3& a, const Vec3& b) {
+  // column-major: m(r, c) = out[r + 3 c]
   const double a0 = s * a[0], a1 = s * a[1], a2 = s * a[2];
   for (int c = 0; c < 3; ++c) {
     out[3 * c + 0] -= a0 * b[c];
     out[3 * c + 1] -= a1 * b[c];
     out[3 * c + 2] -= a2 * b[c];
   }
+}
+[[gnu::always_inline]] inline void subtract_outer(Matrix3& m, double s, const Vec3& a, const Vec3& b) {
+  subtract_outer(m.data(), s, a, b);
 }
 
 [[gnu::always_inline]] inline void add_gradient_terms(Matrix3& gradient, Matrix3& correction, double volume_other,

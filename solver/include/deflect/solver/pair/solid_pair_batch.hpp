@@ -64,6 +64,28 @@ struct SolidPairBatch {
   }
 };
 
+/// One owned particle's sums in the solid sweep (the scalar and the batched one): plain doubles,
+/// laid out so that the batch scatter adds them 4 at a time (a and du together).
+template <bool Correct>
+struct SolidSums {
+  double a[3] = {};                         // sum_j m_j f_ij: the acceleration [m/s^2]
+  double du = 0.0;                          // -sum_j m_j energy_ij [J/(kg s)]; right after a
+  double drho = 0.0;                        // sum_j m_j v_ij . grad W [kg/(m^3 s)]
+  double kernel_density = 0.0;              // sum_j m_j W [kg/m^3]
+  double gradient[9] = {};                  // -sum_j V_j v_ij (x) grad W, column-major (Eigen's) [1/s]
+  double correction[Correct ? 9 : 1] = {};  // -sum_j V_j r_ij (x) grad W (the correction matrix M)
+  void merge(const SolidSums& o) {
+    for (int c = 0; c < 3; ++c) a[c] += o.a[c];
+    du += o.du;
+    drho += o.drho;
+    kernel_density += o.kernel_density;
+    for (int k = 0; k < 9; ++k) gradient[k] += o.gradient[k];
+    if constexpr (Correct) {
+      for (int k = 0; k < 9; ++k) correction[k] += o.correction[k];
+    }
+  }
+};
+
 /// Vector instruction sets the batch kernel is compiled for.
 enum class SimdLevel { sse2, avx2, avx512 };
 
@@ -84,5 +106,14 @@ void evaluate_pair_geometry(KernelType kernel, SimdLevel level, const BatchSide*
 /// (tests/solid/solid_pair_batch_test.cpp).
 void evaluate_solid_batch(KernelType kernel, SimdLevel level, const BatchSide* sides, const ViscosityParameters& viscosity,
                           bool any_damage, SolidPairBatch& batch);
+
+/// Adds every slot of `batch` (its terms evaluated) into its members' sums, slot after slot in
+/// order: receiver_i[s] (receiver_j[s]) is the sum of the slot's i (j) member, or nullptr where
+/// that member receives nothing. The same operations as the scalar sweep's add_pair, 4 per
+/// instruction where the layout allows (a and du, the columns of the outer products).
+void scatter_solid_batch(SimdLevel level, const SolidPairBatch& batch, const BatchSide* sides,
+                         SolidSums<false>* const* receiver_i, SolidSums<false>* const* receiver_j);
+void scatter_solid_batch(SimdLevel level, const SolidPairBatch& batch, const BatchSide* sides,
+                         SolidSums<true>* const* receiver_i, SolidSums<true>* const* receiver_j);
 
 }  // namespace deflect::solver::pair
