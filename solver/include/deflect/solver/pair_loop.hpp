@@ -200,20 +200,22 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
     batch.count = 0;
     auto flush = [&] {
       geometry(batch);
+      // Without branches on the cut-off, which is a coin toss for the predictor: every slot is
+      // copied to the next free place, which advances only for a slot in the support (such a slot
+      // is also in reach, h_ij <= max(h_i, h_j)).
       std::size_t kept = 0;
       for (std::size_t s = 0; s < batch.count; ++s) {
-        if (!batch.in_reach[s]) continue;  // outside both supports (the list's skin)
         const std::uint32_t r_i = images ? pairs.receiver(batch.i[s], n_owned) : batch.i[s];
         const std::uint32_t r_j = images ? pairs.receiver(batch.j[s], n_owned) : batch.j[s];
         Acc* acc_i = r_i < n_owned && active(r_i) ? out + r_i : nullptr;
         Acc* acc_j = r_j < n_owned && active(r_j) ? out + r_j : nullptr;
-        ++seen.pairs;
-        seen.owned_links += (acc_i != nullptr) + (acc_j != nullptr);
-        if (!batch.in_support[s]) continue;
+        const std::size_t in_reach = batch.in_reach[s] != 0;
+        seen.pairs += in_reach;
+        seen.owned_links += in_reach * ((acc_i != nullptr) + (acc_j != nullptr));
         batch.keep(s, kept);
         receiver_i[kept] = acc_i;
         receiver_j[kept] = acc_j;
-        ++kept;
+        kept += batch.in_support[s] != 0;
       }
       batch.count = kept;
       if (kept > 0) {
