@@ -149,7 +149,8 @@ TEST_CASE("batch solid pair kernel equals pair::solid_pair bit for bit at every 
         }
       }
     }
-    std::cout << "batch kernel (" << kernel_name(type) << (any_damage ? ", damaged state" : ", no damage") << ", " << levels_run << " SIMD levels on this host, best "
+    std::cout << "batch kernel (" << kernel_name(type) << (any_damage ? ", damaged state" : ", no damage") << ", "
+              << levels_run << " SIMD levels on this host, best "
               << pair::simd_level_name(pair::best_simd_level()) << "): " << compared << " pair evaluations, " << mismatched
               << " not bit-identical to pair::solid_pair, worst relative force difference " << worst << "\n";
     CHECK(levels_run >= 1);
@@ -222,7 +223,8 @@ TEST_CASE("batched solid sweep equals the scalar sweep bit for bit (all and some
       }
       const double momentum_error = momentum_rate.norm() / momentum_scale;
       std::cout << "batched vs scalar sweep (correction " << correct << ", " << (some_active ? "1/4" : "all")
-                << " active, " << (damage ? "damaged" : "no damage") << "): " << checked << " particles, " << differing << " differ; " << visited
+                << " active, " << (damage ? "damaged" : "no damage") << "): " << checked << " particles, " << differing
+                << " differ; " << visited
                 << " exchange records, " << exchange_differing << " differ; |sum m a| / scale = " << momentum_error
                 << "\n";
       CHECK(checked > 100);
