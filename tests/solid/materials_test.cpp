@@ -198,6 +198,9 @@ TEST_CASE("Jaumann rate: a rigidly rotating stress state rotates with the body",
 }
 
 TEST_CASE("solid pair loop conserves momentum and energy to round-off", "[materials][conservation]") {
+  // With the artificial stress the scalar sweep runs; without it the batched one (on hosts with
+  // AVX2), here with the periodic self-images of a small box.
+  const double epsilon = GENERATE(0.3, 0.0);
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const int n = 10;
@@ -224,7 +227,7 @@ TEST_CASE("solid pair loop conserves momentum and energy to round-off", "[materi
   box.upper = Vec3::Constant(n * dx);
   NumericsConfig numerics;
   numerics.nodes_per_h = 1.5;
-  numerics.artificial_stress.epsilon = 0.3;
+  numerics.artificial_stress.epsilon = epsilon;
   std::vector<Material> materials;
   auto config = rock();
   config["strength"]["Y_s0_Pa"] = 1e9;  // keep the random S inside the yield surface
@@ -248,7 +251,8 @@ TEST_CASE("solid pair loop conserves momentum and energy to round-off", "[materi
   }
   const double momentum_error = momentum_rate.norm() / momentum_scale;
   const double energy_error = std::abs(energy_rate) / energy_scale;
-  std::cout << "solid conservation (" << damaged << " damaged particles, artificial stress on): |sum m a| / scale = "
+  std::cout << "solid conservation (" << damaged << " damaged particles, artificial stress " << epsilon
+            << "): |sum m a| / scale = "
             << momentum_error << ", |sum m (v.a + du/dt)| / scale = " << energy_error << "\n";
   CHECK(damaged > 100);
   CHECK(momentum_error < 1e-13);
