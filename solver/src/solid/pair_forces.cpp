@@ -177,9 +177,9 @@ PairCounts solid_derivatives(ParticleStore& store, const PairList& pairs, const 
   const bool use_artificial_stress = as.epsilon > 0.0;
 
   // Each particle's side of its pairs, owned and ghosts alike (ghosts carry S, P, rho, D), once
-  // per evaluation rather than once per pair.
-  // The batched kernel pays only where lanes are wide enough to carry its gathers: on an
-  // SSE2-only host it runs lane by lane and is slower than the scalar sweep (bench/README.md).
+  // per evaluation rather than once per pair, in the form of the sweep that runs. The batched
+  // kernel pays only where lanes are wide enough to carry its gathers: on an SSE2-only host it
+  // runs lane by lane and is slower than the scalar sweep (bench/README.md).
   const pair::SimdLevel level = pair::best_simd_level();
   if (!use_artificial_stress && engine == SolidPairEngine::batched && level != pair::SimdLevel::sse2) {
     const auto& x = store.get<field::Position>();

@@ -8,10 +8,12 @@
 
 #include "deflect/solver/hydro.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdlib>
 #include <cstring>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 
@@ -246,23 +248,20 @@ void dispatch(KernelType kernel, SimdLevel level, const BatchSide* sides, const 
   });
 }
 
+constexpr SimdLevel kLevels[] = {SimdLevel::sse2, SimdLevel::avx2, SimdLevel::avx512};
+
 SimdLevel host_simd_level() {
-  __builtin_cpu_init();
   SimdLevel level = SimdLevel::sse2;
-  if (__builtin_cpu_supports("avx2")) level = SimdLevel::avx2;
-  if (__builtin_cpu_supports("avx512f")) level = SimdLevel::avx512;
+  for (SimdLevel candidate : kLevels) {
+    if (simd_level_supported(candidate)) level = candidate;
+  }
   if (const char* cap = std::getenv("DEFLECT_SIMD"); cap != nullptr && *cap != '\0') {
-    SimdLevel asked;
-    if (std::strcmp(cap, "sse2") == 0) {
-      asked = SimdLevel::sse2;
-    } else if (std::strcmp(cap, "avx2") == 0) {
-      asked = SimdLevel::avx2;
-    } else if (std::strcmp(cap, "avx512") == 0) {
-      asked = SimdLevel::avx512;
-    } else {
+    const SimdLevel* asked = std::find_if(std::begin(kLevels), std::end(kLevels),
+                                          [&](SimdLevel l) { return std::strcmp(cap, simd_level_name(l)) == 0; });
+    if (asked == std::end(kLevels)) {
       throw std::invalid_argument("DEFLECT_SIMD=" + std::string(cap) + ": expected sse2, avx2 or avx512");
     }
-    if (static_cast<int>(asked) < static_cast<int>(level)) level = asked;
+    if (static_cast<int>(*asked) < static_cast<int>(level)) level = *asked;
   }
   return level;
 }

@@ -95,10 +95,22 @@ class PairAccumulators {
   std::vector<std::vector<Acc>> buffers_;
 };
 
-/// Merges the threads' buffers per particle in thread order (deterministic at a fixed thread
-/// count) and totals their counts.
-template <class Acc>
-PairCounts merge_threads(PairAccumulators<Acc>& acc, int threads, std::size_t n_owned, const std::vector<PairCounts>& counts) {
+/// What both engines share: the list cut into one block per thread, each thread's buffer zeroed,
+/// body(block, out, seen) run per thread (out: the thread's accumulators, seen: its counts), then
+/// the buffers merged per particle in thread order (deterministic at a fixed thread count) and the
+/// counts totalled.
+template <class Acc, class BlockFn>
+PairCounts for_each_thread_block(std::size_t count, std::size_t n_owned, PairAccumulators<Acc>& acc, BlockFn&& body) {
+  const int threads = threads_for(count, 8192);
+  acc.prepare(threads);
+  std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
+  parallel_region(threads, [&](int t) {
+    std::vector<Acc>& mine = acc.buffer(t);
+    mine.assign(n_owned, Acc{});
+    PairCounts seen;
+    body(block_of(count, t, threads), mine.data(), seen);
+    counts[static_cast<std::size_t>(t)] = seen;
+  });
   if (threads > 1) {
     parallel_for(n_owned, [&](std::size_t i) {
       Acc& total = acc.buffer(0)[i];
@@ -113,6 +125,15 @@ PairCounts merge_threads(PairAccumulators<Acc>& acc, int threads, std::size_t n_
   return total;
 }
 
+/// The accumulator that receives member p's side of a pair: the owned particle itself, or the
+/// owner of a periodic self-image (`images`: the list has some), if it is active; else nullptr.
+template <class Acc>
+Acc* receiving_accumulator(const PairList& pairs, bool images, std::uint32_t p, std::size_t n_owned,
+                           ActiveParticles active, Acc* out) {
+  const std::uint32_t r = images ? pairs.receiver(p, n_owned) : p;
+  return r < n_owned && active(r) ? out + r : nullptr;
+}
+
 /// Visits every listed pair inside the cut-off: fn(geometry, acc_i, acc_j) with acc_i (acc_j)
 /// the accumulator of i (j) if that particle is owned, else nullptr. Afterwards acc[i] holds each
 /// owned particle's merged sum (only the active ones' sums when `active` selects some). `extent`
@@ -122,39 +143,25 @@ template <Cutoff cutoff, class Acc, class PairFn>
 PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::span<const double> h,
                          std::size_t n_owned, double extent, PairAccumulators<Acc>& acc, PairFn&& fn,
                          ActiveParticles active = {}) {
-  const std::size_t count = pairs.size();
-  const int threads = threads_for(count, 8192);
-  acc.prepare(threads);
   const double extent2 = extent * extent;
   const std::uint32_t* first = pairs.first.data();
   const std::uint32_t* second = pairs.second.data();
   const bool images = !pairs.image_owner.empty();  // periodic images of this rank's own particles
-  std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
-  parallel_region(threads, [&](int t) {
-    std::vector<Acc>& mine = acc.buffer(t);
-    mine.assign(n_owned, Acc{});
-    Acc* out = mine.data();
-    const Block block = block_of(count, t, threads);
+  return for_each_thread_block(pairs.size(), n_owned, acc, [&](Block block, Acc* out, PairCounts& seen) {
     PairGeometry g;
-    PairCounts seen;
     for (std::size_t k = block.begin; k < block.end; ++k) {
       g.k = k;
       g.i = first[k];
       g.j = second[k];
       if (!active.all() && !(active(g.i) || active(g.j))) continue;  // no member at a sync point
-      // The owned particle that receives each side: itself, or the owner of a self-image.
-      const std::uint32_t r_i = images ? pairs.receiver(g.i, n_owned) : g.i;
-      const std::uint32_t r_j = images ? pairs.receiver(g.j, n_owned) : g.j;
-      const bool i_owned = r_i < n_owned && active(r_i);
-      const bool j_owned = r_j < n_owned && active(r_j);
       g.r_ij = x[g.i] - x[g.j];
       g.r2 = g.r_ij.squaredNorm();
       const double h_i = h[g.i], h_j = h[g.j];
       const double h_max = h_i > h_j ? h_i : h_j;
       const double reach = extent * h_max;
       if (g.r2 >= reach * reach) continue;  // outside both supports (the list's skin)
-      Acc* acc_i = i_owned ? out + r_i : nullptr;
-      Acc* acc_j = j_owned ? out + r_j : nullptr;
+      Acc* acc_i = receiving_accumulator(pairs, images, g.i, n_owned, active, out);
+      Acc* acc_j = receiving_accumulator(pairs, images, g.j, n_owned, active, out);
       ++seen.pairs;
       seen.owned_links += (acc_i != nullptr) + (acc_j != nullptr);
       g.h_ij = 0.5 * (h_i + h_j);
@@ -164,9 +171,7 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
       g.r = std::sqrt(g.r2);
       fn(g, acc_i, acc_j);
     }
-    counts[static_cast<std::size_t>(t)] = seen;
   });
-  return merge_threads(acc, threads, n_owned, counts);
 }
 
 /// The batched form of for_each_pair<Cutoff::symmetric>, for pair functions evaluated several
@@ -181,20 +186,11 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
 template <class Batch, class Acc, class GeometryFn, class TermsFn, class ScatterFn>
 PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, PairAccumulators<Acc>& acc,
                                  GeometryFn&& geometry, TermsFn&& terms, ScatterFn&& scatter, ActiveParticles active = {}) {
-  const std::size_t count = pairs.size();
-  const int threads = threads_for(count, 8192);
-  acc.prepare(threads);
   const std::uint32_t* first = pairs.first.data();
   const std::uint32_t* second = pairs.second.data();
   const bool images = !pairs.image_owner.empty();
-  std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
-  parallel_region(threads, [&](int t) {
-    std::vector<Acc>& mine = acc.buffer(t);
-    mine.assign(n_owned, Acc{});
-    Acc* out = mine.data();
-    const Block block = block_of(count, t, threads);
-    PairCounts seen;
-    Batch batch;  // ~30 kB on this thread's stack, reused for every batch of the block
+  return for_each_thread_block(pairs.size(), n_owned, acc, [&](Block block, Acc* out, PairCounts& seen) {
+    Batch batch;  // ~25 kB with the receivers, on this thread's stack, reused for every batch of the block
     Acc* receiver_i[Batch::capacity];
     Acc* receiver_j[Batch::capacity];
     batch.count = 0;
@@ -205,10 +201,8 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
       // is also in reach, h_ij <= max(h_i, h_j)).
       std::size_t kept = 0;
       for (std::size_t s = 0; s < batch.count; ++s) {
-        const std::uint32_t r_i = images ? pairs.receiver(batch.i[s], n_owned) : batch.i[s];
-        const std::uint32_t r_j = images ? pairs.receiver(batch.j[s], n_owned) : batch.j[s];
-        Acc* acc_i = r_i < n_owned && active(r_i) ? out + r_i : nullptr;
-        Acc* acc_j = r_j < n_owned && active(r_j) ? out + r_j : nullptr;
+        Acc* acc_i = receiving_accumulator(pairs, images, batch.i[s], n_owned, active, out);
+        Acc* acc_j = receiving_accumulator(pairs, images, batch.j[s], n_owned, active, out);
         const std::size_t in_reach = batch.in_reach[s] != 0;
         seen.pairs += in_reach;
         seen.owned_links += in_reach * ((acc_i != nullptr) + (acc_j != nullptr));
@@ -233,9 +227,7 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
       if (++batch.count == Batch::capacity) flush();
     }
     if (batch.count > 0) flush();
-    counts[static_cast<std::size_t>(t)] = seen;
   });
-  return merge_threads(acc, threads, n_owned, counts);
 }
 
 }  // namespace deflect::solver
