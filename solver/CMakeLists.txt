@@ -15,4 +15,6 @@ target_compile_definitions(deflect_solver PUBLIC ${HDF5_DEFINITIONS} ${HDF5_C_DE
 # the kernel's selects: either would keep the loop scalar (src/solid/solid_pair_batch.cpp). None of the
 # three changes a computed value.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/solid/solid_pair_batch.cpp
+                            ${CMAKE_CURRENT_SOURCE_DIR}/src/pair/gas_pair_batch.cpp
+                            ${CMAKE_CURRENT_SOURCE_DIR}/src/neighbour_candidates.cpp
                             PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-fno-trapping-math")

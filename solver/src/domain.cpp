@@ -225,7 +225,10 @@ void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copi
     recv_bytes[r] = static_cast<int>(recv_count_[r] * record);
     total_recv += recv_bytes[r];
   }
-  std::vector<char> send_buffer(total_send), recv_buffer(total_recv);
+  halo_send_.resize(total_send);
+  halo_recv_.resize(total_recv);
+  std::vector<char>& send_buffer = halo_send_;
+  std::vector<char>& recv_buffer = halo_recv_;
   // Every record has a fixed place in the buffers, so packing and unpacking split over threads.
   for (int r = 0; r < size_; ++r) {
     char* base = send_buffer.data() + send_offset[r];

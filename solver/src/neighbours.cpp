@@ -7,16 +7,23 @@
 // Levels. Each particle's search radius R_i = extent h_i puts it on level L_i, the smallest L
 // with cell size c_L = R_min 2^L >= R_i. A graded target (h growing 4x outward) thus has 2-3
 // levels, each binned on a grid of its own size, and no particle scans cells sized for another.
-// A pair (i, j) is recorded once:
-//   - same level: from a half stencil (the particle's own cell with the particles after it, and the
-//     cells of the half space ahead of it), cut-off max(R_i, R_j) <= the level's largest reach;
-//   - across levels: from the member on the higher level (the larger R, hence the larger h), which
-//     scans the lower level's grid over its own R_i; cut-off R_i = max(R_i, R_j).
-// Pairs of two ghosts are dropped (no owned particle needs them).
 //
-// Cells are half the level's largest reach wide; each particle scans the rows of cells of its half
+// Only owned particles scan: a ghost needs no pair but those with owned particles, and in a narrow
+// periodic box (the shock tube's 8 x 8 cross-section) the ghosts outnumber the owned particles
+// several times over. Each level bins its owned particles and its ghosts separately, on the same
+// grid. A pair is recorded once, by an owned member i:
+//   - two owned particles of one level: from a half stencil (i's own cell with the particles after
+//     it, and the cells of the half space ahead of it), cut-off max(R_i, R_j);
+//   - two owned particles of different levels: from the member on the higher level (the larger R,
+//     hence the larger h), which scans the lower level's grid over its own R_i;
+//   - an owned particle and a ghost: from the owned one, over the ghosts of its own level in the
+//     full stencil, of the lower levels within R_i and of the higher levels within their largest
+//     reach; cut-off max(R_i, R_g).
+// Pairs of two ghosts are never formed.
+//
+// Cells are half the level's largest reach wide; each particle scans the rows of cells of its
 // stencil, each row cut to the x range its ball can reach (rows of a grid are contiguous in the
-// cell-ordered copy of positions, so a scan is a sweep through memory).
+// cell-ordered copies of positions, so a scan is a sweep through memory).
 //
 // Determinism: particles are scanned in index order, cells within a level in grid order and
 // particles within a cell in index order (a stable counting sort), so the list is a function of
@@ -25,6 +32,7 @@
 #include "deflect/solver/neighbours.hpp"
 
 #include "deflect/solver/parallel.hpp"
+#include "neighbour_candidates.hpp"
 
 #include <algorithm>
 #include <array>
@@ -34,6 +42,9 @@
 namespace deflect::solver {
 
 namespace {
+
+using detail::Candidate;
+using detail::collect_partners;
 
 /// floor(coordinate) as a cell index, clamped in floating point first (no overflow on a far point).
 inline int clamp_cell(double coordinate, int lo, int hi) {
@@ -56,7 +67,8 @@ void concatenate(std::span<const PairList> parts, PairList& out) {
 
 }  // namespace
 
-void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, double kernel_extent) {
+void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
+                         double kernel_extent) {
   const std::size_t n = x.size();
   double r_min = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) r_min = std::min(r_min, kernel_extent * h[i]);
@@ -73,7 +85,7 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, dou
   }
   levels_.resize(static_cast<std::size_t>(levels));
   for (auto& grid : levels_) {
-    grid.count = 0;
+    grid.count = grid.owned.count = grid.ghosts.count = 0;
     grid.reach_max = 0.0;
   }
   for (std::size_t i = 0; i < n; ++i) {
@@ -82,6 +94,7 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, dou
     grid.upper = grid.count == 0 ? x[i] : grid.upper.cwiseMax(x[i]);
     grid.reach_max = std::max(grid.reach_max, kernel_extent * h[i]);
     ++grid.count;
+    ++(i < n_owned ? grid.owned : grid.ghosts).count;
   }
   for (auto& grid : levels_) {
     // Cells of half the level's largest reach: the stencil then reaches two cells each way and
@@ -89,7 +102,8 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, dou
     // bins at half the cut-off for the same reason).
     grid.cell = 0.5 * grid.reach_max;
     if (grid.count == 0) {
-      grid.cell_start.assign(1, 0);
+      grid.owned.cell_start.assign(1, 0);
+      grid.ghosts.cell_start.assign(1, 0);
       grid.span = 1;
       continue;
     }
@@ -109,31 +123,41 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, dou
     // Two particles of the level less than reach_max apart are at most `span` cells apart per axis.
     grid.span = 1;
     while (grid.span * grid.cell < grid.reach_max) ++grid.span;
-    grid.cell_start.assign(static_cast<std::size_t>(grid.dims[0]) * grid.dims[1] * grid.dims[2] + 1, 0);
+    const std::size_t cells = static_cast<std::size_t>(grid.dims[0]) * grid.dims[1] * grid.dims[2];
+    grid.owned.cell_start.assign(cells + 1, 0);
+    grid.ghosts.cell_start.assign(grid.ghosts.count == 0 ? 1 : cells + 1, 0);
   }
   // Stable counting sort of every particle into its level's cells.
   cell_of_.resize(n);
-  slot_of_.resize(n);
+  slot_of_.resize(n_owned);
   for (std::size_t i = 0; i < n; ++i) {
     Level& grid = levels_[level_of_[i]];
     const auto c = grid.coordinates(x[i]);
     cell_of_[i] = static_cast<std::uint32_t>(grid.index(c[0], c[1], c[2]));
-    ++grid.cell_start[cell_of_[i] + 1];
+    ++(i < n_owned ? grid.owned : grid.ghosts).cell_start[cell_of_[i] + 1];
   }
   for (auto& grid : levels_) {
-    for (std::size_t c = 1; c < grid.cell_start.size(); ++c) grid.cell_start[c] += grid.cell_start[c - 1];
-    grid.members.resize(grid.count);
-    grid.member_x.resize(grid.count);
-    grid.member_reach.resize(grid.count);
-    grid.fill.assign(grid.cell_start.begin(), grid.cell_start.end());
+    for (Bins* bins : {&grid.owned, &grid.ghosts}) {
+      auto& start = bins->cell_start;
+      for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+      bins->members.resize(bins->count);
+      bins->x.resize(bins->count);
+      bins->y.resize(bins->count);
+      bins->z.resize(bins->count);
+      bins->reach.resize(bins->count);
+      bins->fill.assign(start.begin(), start.end());
+    }
   }
   for (std::size_t i = 0; i < n; ++i) {
     Level& grid = levels_[level_of_[i]];
-    const std::uint32_t slot = grid.fill[cell_of_[i]]++;
-    slot_of_[i] = slot;
-    grid.members[slot] = static_cast<std::uint32_t>(i);
-    grid.member_x[slot] = x[i];
-    grid.member_reach[slot] = kernel_extent * h[i];
+    Bins& bins = i < n_owned ? grid.owned : grid.ghosts;
+    const std::uint32_t slot = bins.fill[cell_of_[i]]++;
+    if (i < n_owned) slot_of_[i] = slot;
+    bins.members[slot] = static_cast<std::uint32_t>(i);
+    bins.x[slot] = x[i][0];
+    bins.y[slot] = x[i][1];
+    bins.z[slot] = x[i][2];
+    bins.reach[slot] = kernel_extent * h[i];
   }
 }
 
@@ -147,59 +171,42 @@ std::array<int, 3> CellPairSearch::Level::coordinates(const Vec3& p) const {
 
 void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
                           double kernel_extent, PairList& pairs) {
-  bin(x, h, kernel_extent);
-  // Particles are scanned in index order (the Morton order of the domain), so that consecutive
-  // pairs touch nearby particles; each thread takes a contiguous block of particles and the
-  // blocks' lists are concatenated in order.
-  const std::size_t n = x.size();
-  const int threads = threads_for(n, 2048);
+  bin(x, h, n_owned, kernel_extent);
+  // Owned particles are scanned in index order (the Morton order of the domain), so that
+  // consecutive pairs touch nearby particles; each thread takes a contiguous block of particles and
+  // the blocks' lists are concatenated in order.
+  const int threads = threads_for(n_owned, 2048);
   per_thread_.resize(static_cast<std::size_t>(threads));
   partners_.resize(static_cast<std::size_t>(threads));
   parallel_region(threads, [&](int t) {
     PairList& out = per_thread_[static_cast<std::size_t>(t)];
     out.first.clear();
     out.second.clear();
-    const Block block = block_of(n, t, threads);
+    const Block block = block_of(n_owned, t, threads);
     for (std::size_t i = block.begin; i < block.end; ++i)
-      scan_particle(static_cast<std::uint32_t>(i), n_owned, out, partners_[static_cast<std::size_t>(t)]);
+      scan_particle(static_cast<std::uint32_t>(i), out, partners_[static_cast<std::size_t>(t)]);
   });
   concatenate(per_thread_, pairs);
 }
 
-void CellPairSearch::scan_particle(std::uint32_t i, std::size_t n_owned, PairList& out,
-                                   std::vector<std::uint32_t>& partners) const {
+void CellPairSearch::scan_particle(std::uint32_t i, PairList& out, std::vector<std::uint32_t>& partners) const {
   const int level = level_of_[i];
   const Level& grid = levels_[static_cast<std::size_t>(level)];
   const std::uint32_t a = slot_of_[i];
   const std::size_t cell = cell_of_[i];
-  const Vec3 xi = grid.member_x[a];
-  const double reach_i = grid.member_reach[a];
-  const bool i_ghost = i >= n_owned;
-  const Vec3* px = grid.member_x.data();
-  const double* preach = grid.member_reach.data();
-  const std::uint32_t* members = grid.members.data();
-  // Partners are written without a branch (every candidate is stored, the count advances only for
-  // a true partner): whether a candidate is inside is a coin toss the branch predictor loses.
+  const Candidate probe{grid.owned.x[a], grid.owned.y[a], grid.owned.z[a], grid.owned.reach[a]};
   std::size_t found = 0;
-  auto room_for = [&](std::size_t candidates) {
-    if (partners.size() < found + candidates) partners.resize(2 * (found + candidates) + 64);
+  // Every member of bins[begin, end) within max(R_i, R_j) is appended to partners.
+  auto collect = [&](const Bins& bins, std::uint32_t begin, std::uint32_t end) {
+    if (begin >= end) return;
+    const std::size_t need = found + (end - begin) + detail::kCollectSlack;
+    if (partners.size() < need) partners.resize(2 * need);
+    found = collect_partners(simd_, probe, bins.x.data(), bins.y.data(), bins.z.data(), bins.reach.data(),
+                             bins.members.data(), begin, end, partners.data(), found);
   };
-  auto same_level = [&](std::uint32_t b_begin, std::uint32_t b_end) {
-    room_for(b_end - b_begin);
-    std::uint32_t* slot = partners.data();
-    for (std::uint32_t b = b_begin; b < b_end; ++b) {
-      const std::uint32_t j = members[b];
-      const double reach = std::max(reach_i, preach[b]);
-      const bool inside = (xi - px[b]).squaredNorm() < reach * reach;
-      slot[found] = j;
-      found += inside & !(i_ghost & (j >= n_owned));
-    }
-  };
-  // Same cell, later particles.
-  same_level(a + 1, grid.cell_start[cell + 1]);
-  // Forward cells of the same level: the rows along x of the half space (dz > 0, or dz = 0 and
-  // dy > 0, or the cell's own row beyond it), each cut to the x range a partner within the level's
-  // largest reach can occupy.
+  // The rows along x of the level's stencil: the half space ahead (dz > 0, or dz = 0 and dy > 0, or
+  // the cell's own row beyond it) or the whole stencil, each cut to the x range a partner within
+  // the level's largest reach can occupy.
   const int cx = static_cast<int>(cell % static_cast<std::size_t>(grid.dims[0]));
   const int cy = static_cast<int>((cell / static_cast<std::size_t>(grid.dims[0])) % static_cast<std::size_t>(grid.dims[1]));
   const int cz = static_cast<int>(cell / (static_cast<std::size_t>(grid.dims[0]) * grid.dims[1]));
@@ -209,63 +216,66 @@ void CellPairSearch::scan_particle(std::uint32_t i, std::size_t n_owned, PairLis
   // bounds never drops a partner.
   const double prune = grid.reach_max * grid.inv_cell * (1.0 + 1e-9);
   const double prune2 = prune * prune;
-  const double fx = (xi[0] - grid.lower[0]) * grid.inv_cell - cx;
-  const double fy = (xi[1] - grid.lower[1]) * grid.inv_cell - cy;
-  const double fz = (xi[2] - grid.lower[2]) * grid.inv_cell - cz;
+  const double fx = (probe.x - grid.lower[0]) * grid.inv_cell - cx;
+  const double fy = (probe.y - grid.lower[1]) * grid.inv_cell - cy;
+  const double fz = (probe.z - grid.lower[2]) * grid.inv_cell - cz;
   auto gap = [](int d, double f) { return d > 0 ? d - f : (d < 0 ? -d - 1 + f : 0.0); };
   const int shift = span + 2;  // makes the truncated values below positive: int() is then floor()
-  for (int dz = 0; dz <= span; ++dz) {
-    const int nz = cz + dz;
-    if (nz >= grid.dims[2]) break;
-    const double gz = gap(dz, fz);
-    for (int dy = dz == 0 ? 0 : -span; dy <= span; ++dy) {
-      const int ny = cy + dy;
-      if (ny < 0) continue;
-      if (ny >= grid.dims[1]) break;
-      const double gy = gap(dy, fy);
-      const double gyz2 = gy * gy + gz * gz;
-      if (gyz2 >= prune2) continue;
-      const double half_width = std::sqrt(prune2 - gyz2);
-      int x_lo = cx + static_cast<int>(fx - half_width + shift) - shift;
-      int x_hi = cx + static_cast<int>(fx + half_width + shift) - shift;
-      x_lo = std::max({x_lo, cx - span, 0});
-      x_hi = std::min({x_hi, cx + span, grid.dims[0] - 1});
-      if (dz == 0 && dy == 0) x_lo = std::max(x_lo, cx + 1);
-      if (x_lo > x_hi) continue;
-      same_level(grid.cell_start[grid.index(x_lo, ny, nz)], grid.cell_start[grid.index(x_hi, ny, nz) + 1]);
+  auto stencil_rows = [&](const Bins& bins, bool half) {
+    for (int dz = half ? 0 : -span; dz <= span; ++dz) {
+      const int nz = cz + dz;
+      if (nz < 0) continue;
+      if (nz >= grid.dims[2]) break;
+      const double gz = gap(dz, fz);
+      for (int dy = half && dz == 0 ? 0 : -span; dy <= span; ++dy) {
+        const int ny = cy + dy;
+        if (ny < 0) continue;
+        if (ny >= grid.dims[1]) break;
+        const double gy = gap(dy, fy);
+        const double gyz2 = gy * gy + gz * gz;
+        if (gyz2 >= prune2) continue;
+        const double half_width = std::sqrt(prune2 - gyz2);
+        int x_lo = cx + static_cast<int>(fx - half_width + shift) - shift;
+        int x_hi = cx + static_cast<int>(fx + half_width + shift) - shift;
+        x_lo = std::max({x_lo, cx - span, 0});
+        x_hi = std::min({x_hi, cx + span, grid.dims[0] - 1});
+        if (half && dz == 0 && dy == 0) x_lo = std::max(x_lo, cx + 1);
+        if (x_lo > x_hi) continue;
+        collect(bins, bins.cell_start[grid.index(x_lo, ny, nz)], bins.cell_start[grid.index(x_hi, ny, nz) + 1]);
+      }
     }
-  }
-  // Lower levels: i has the larger reach, so it owns these pairs; scan the rows of the lower grid
-  // that meet the ball of radius R_i.
-  const double reach2 = reach_i * reach_i;
+  };
+  // The rows of another level's grid that meet the ball of `radius` around i.
+  auto ball_rows = [&](const Level& other, const Bins& bins, double radius) {
+    if (bins.count == 0) return;
+    const double xi[3] = {probe.x, probe.y, probe.z};
+    std::array<int, 3> lo{}, hi{};
+    for (int ax = 0; ax < 3; ++ax) {
+      lo[ax] = clamp_cell((xi[ax] - radius - other.lower[ax]) * other.inv_cell, -1, other.dims[ax]);
+      hi[ax] = clamp_cell((xi[ax] + radius - other.lower[ax]) * other.inv_cell, -1, other.dims[ax]);
+      if (hi[ax] < 0 || lo[ax] >= other.dims[ax]) return;
+      lo[ax] = std::max(lo[ax], 0);
+      hi[ax] = std::min(hi[ax], other.dims[ax] - 1);
+    }
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        collect(bins, bins.cell_start[other.index(lo[0], y, z)], bins.cell_start[other.index(hi[0], y, z) + 1]);
+  };
+  // Owned partners of the same level: the own cell's later particles, then the half stencil.
+  collect(grid.owned, a + 1, grid.owned.cell_start[cell + 1]);
+  stencil_rows(grid.owned, true);
+  // Ghosts of the same level: the whole stencil.
+  if (grid.ghosts.count > 0) stencil_rows(grid.ghosts, false);
+  // Lower levels: i has the larger reach, so it owns these pairs, with owned and ghost partners.
   for (int l = 0; l < level; ++l) {
     const Level& fine = levels_[static_cast<std::size_t>(l)];
-    if (fine.count == 0) continue;
-    std::array<int, 3> lo{}, hi{};
-    bool outside = false;
-    for (int ax = 0; ax < 3; ++ax) {
-      lo[ax] = clamp_cell((xi[ax] - reach_i - fine.lower[ax]) * fine.inv_cell, -1, fine.dims[ax]);
-      hi[ax] = clamp_cell((xi[ax] + reach_i - fine.lower[ax]) * fine.inv_cell, -1, fine.dims[ax]);
-      if (hi[ax] < 0 || lo[ax] >= fine.dims[ax]) outside = true;
-      lo[ax] = std::max(lo[ax], 0);
-      hi[ax] = std::min(hi[ax], fine.dims[ax] - 1);
-    }
-    if (outside) continue;
-    const Vec3* fine_x = fine.member_x.data();
-    const std::uint32_t* fine_members = fine.members.data();
-    for (int z = lo[2]; z <= hi[2]; ++z)
-      for (int y = lo[1]; y <= hi[1]; ++y) {
-        // One row of cells is one contiguous run of members.
-        const std::uint32_t row_begin = fine.cell_start[fine.index(lo[0], y, z)];
-        const std::uint32_t row_end = fine.cell_start[fine.index(hi[0], y, z) + 1];
-        room_for(row_end - row_begin);
-        std::uint32_t* slot = partners.data();
-        for (std::uint32_t b = row_begin; b < row_end; ++b) {
-          const std::uint32_t j = fine_members[b];
-          slot[found] = j;
-          found += ((xi - fine_x[b]).squaredNorm() < reach2) & !(i_ghost & (j >= n_owned));
-        }
-      }
+    ball_rows(fine, fine.owned, probe.reach);
+    ball_rows(fine, fine.ghosts, probe.reach);
+  }
+  // Ghosts of higher levels: they have the larger reach but do not scan, so i takes these pairs.
+  for (std::size_t l = static_cast<std::size_t>(level) + 1; l < levels_.size(); ++l) {
+    const Level& coarse = levels_[l];
+    ball_rows(coarse, coarse.ghosts, coarse.reach_max * (1.0 + 1e-9));
   }
   out.first.insert(out.first.end(), found, i);
   out.second.insert(out.second.end(), partners.begin(), partners.begin() + static_cast<std::ptrdiff_t>(found));

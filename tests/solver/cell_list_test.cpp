@@ -35,7 +35,7 @@ PairSet as_set(const PairList& pairs) {
 }
 
 /// Cell search and brute force agree as sets, with no duplicate and no ghost-ghost pair; the list
-/// is the same for 1 and 2 threads, entry by entry. Returns the number of levels used.
+/// is the same for 1 and 2 threads and for every instruction set of the candidate test, entry by entry. Returns the number of levels used.
 std::size_t check_against_brute_force(const std::string& what, const std::vector<Vec3>& x, const std::vector<double>& h,
                                       std::size_t n_owned, double extent) {
   CellPairSearch search;
@@ -67,6 +67,19 @@ std::size_t check_against_brute_force(const std::string& what, const std::vector
   search.find(x, h, n_owned, extent, again);
   CHECK(again.first == cells.first);
   CHECK(again.second == cells.second);
+  // Every instruction set of the candidate test gives the same list, entry by entry.
+  for (pair::SimdLevel level : {pair::SimdLevel::sse2, pair::SimdLevel::avx2, pair::SimdLevel::avx512}) {
+    if (!pair::simd_level_supported(level)) continue;
+    CellPairSearch at_level(level);
+    PairList listed;
+    at_level.find(x, h, n_owned, extent, listed);
+    std::size_t differ = listed.size() == cells.size() ? 0 : 1;
+    for (std::size_t k = 0; differ == 0 && k < listed.size(); ++k)
+      differ += listed.first[k] != cells.first[k] || listed.second[k] != cells.second[k];
+    std::cout << "  candidate test at " << pair::simd_level_name(level) << ": " << listed.size() << " pairs, "
+              << (differ == 0 ? "the same list" : "a different list") << "\n";
+    CHECK(differ == 0);
+  }
   return search.levels();
 }
 

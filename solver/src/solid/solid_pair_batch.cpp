@@ -7,15 +7,12 @@
 #include "deflect/solver/pair/solid_pair_batch.hpp"
 
 #include "deflect/solver/hydro.hpp"
+#include "pair/batch_lanes.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <cstdlib>
 #include <cstring>
-#include <iterator>
-#include <stdexcept>
-#include <string>
 
 namespace deflect::solver::pair {
 
@@ -26,30 +23,6 @@ namespace {
 // left to right as Eigen forms them, std::max / std::min as their (a < b) selections. The stress
 // components are read as p.s_over_rho2[k] each time: through a pointer or an array reference to
 // them GCC 12 no longer recognises the loads as gathers and leaves the loop scalar.
-template <class W>
-[[gnu::always_inline]] inline void geometry_lanes(const BatchSide* __restrict sides, SolidPairBatch& __restrict b) {
-  constexpr double extent = W::extent;
-  constexpr double extent2 = extent * extent;
-  const std::size_t count = b.count;
-#pragma omp simd
-  for (std::size_t s = 0; s < count; ++s) {
-    const BatchSide& p = sides[b.i[s]];
-    const BatchSide& q = sides[b.j[s]];
-    const double rx = p.x - q.x, ry = p.y - q.y, rz = p.z - q.z;
-    const double r2 = rx * rx + ry * ry + rz * rz;
-    const double h_max = p.h > q.h ? p.h : q.h;
-    const double reach = extent * h_max;
-    const double h_ij = 0.5 * (p.h + q.h);
-    b.in_reach[s] = r2 < reach * reach;
-    b.in_support[s] = r2 < extent2 * h_ij * h_ij;
-    b.rx[s] = rx;
-    b.ry[s] = ry;
-    b.rz[s] = rz;
-    b.r2[s] = r2;
-    b.h_ij[s] = h_ij;
-  }
-}
-
 // Damage = false: no particle of the sweep is damaged, the coupling is exactly 1 and its
 // divisions and selects are not compiled in (1 * x is x: the same bits).
 template <class W, bool Damage>
@@ -114,21 +87,10 @@ template <class W, bool Damage>
 // The scatter: GCC vector extensions, which each target function lowers to its own width (two
 // SSE2 halves, one AVX register). Lane by lane these are add_pair's operations (pair_forces.cpp):
 // x - y is computed as x + (-y), which IEEE arithmetic rounds identically, and m (-e) = -(m e).
-using v4d = double __attribute__((vector_size(32)));
-using v2d = double __attribute__((vector_size(16)));
+using lanes::add_into;
+using lanes::v2d;
+using lanes::v4d;
 
-// Vectors go by reference: by value a 32-byte vector would change the calling convention between
-// the SSE2 and the AVX2 functions (GCC's -Wpsabi), although everything here is inlined.
-// Adds v to the consecutive doubles of `sums` that start at byte `offset` (a and du; drho and the
-// kernel density): through the struct's bytes, as they span two members.
-template <class V, class Sums>
-[[gnu::always_inline]] inline void add_into(Sums& sums, std::size_t offset, const V& v) {
-  unsigned char* bytes = reinterpret_cast<unsigned char*>(&sums) + offset;
-  V sum;
-  std::memcpy(&sum, bytes, sizeof sum);
-  sum += v;
-  std::memcpy(bytes, &sum, sizeof sum);
-}
 template <class V>
 [[gnu::always_inline]] inline void subtract_product_from(double* p, const V& a, const V& b) {
   V sum;
@@ -204,104 +166,34 @@ void scatter_dispatch(SimdLevel level, const SolidPairBatch& b, const BatchSide*
   }
 }
 
-// One function per instruction set around the same lane loops; GCC vectorises each for its target.
+// The passes that lanes::dispatch compiles once per instruction set.
 struct Geometry {
   template <class W>
-  [[gnu::always_inline]] static void run(const BatchSide* sides, const ViscosityParameters&, SolidPairBatch& b) {
-    geometry_lanes<W>(sides, b);
+  [[gnu::always_inline]] static void run(const BatchSide* const& sides, SolidPairBatch& b) {
+    lanes::geometry<W>(sides, b);
   }
 };
 template <bool Damage>
 struct Terms {
   template <class W>
-  [[gnu::always_inline]] static void run(const BatchSide* sides, const ViscosityParameters& viscosity, SolidPairBatch& b) {
+  [[gnu::always_inline]] static void run(const BatchSide* const& sides, const ViscosityParameters& viscosity,
+                                         SolidPairBatch& b) {
     terms_lanes<W, Damage>(sides, viscosity, b);
   }
 };
 
-template <class Pass, class W>
-void run_sse2(const BatchSide* sides, const ViscosityParameters& viscosity, SolidPairBatch& b) {
-  Pass::template run<W>(sides, viscosity, b);
-}
-template <class Pass, class W>
-__attribute__((target("avx2"))) void run_avx2(const BatchSide* sides, const ViscosityParameters& viscosity,
-                                              SolidPairBatch& b) {
-  Pass::template run<W>(sides, viscosity, b);
-}
-template <class Pass, class W>
-__attribute__((target("avx512f"))) void run_avx512(const BatchSide* sides, const ViscosityParameters& viscosity,
-                                                   SolidPairBatch& b) {
-  Pass::template run<W>(sides, viscosity, b);
-}
-
-template <class Pass>
-void dispatch(KernelType kernel, SimdLevel level, const BatchSide* sides, const ViscosityParameters& viscosity,
-              SolidPairBatch& batch) {
-  with_kernel(kernel, [&](auto W) {
-    using Kernel = decltype(W);
-    switch (level) {
-      case SimdLevel::avx512: return run_avx512<Pass, Kernel>(sides, viscosity, batch);
-      case SimdLevel::avx2: return run_avx2<Pass, Kernel>(sides, viscosity, batch);
-      case SimdLevel::sse2: break;
-    }
-    run_sse2<Pass, Kernel>(sides, viscosity, batch);
-  });
-}
-
-constexpr SimdLevel kLevels[] = {SimdLevel::sse2, SimdLevel::avx2, SimdLevel::avx512};
-
-SimdLevel host_simd_level() {
-  SimdLevel level = SimdLevel::sse2;
-  for (SimdLevel candidate : kLevels) {
-    if (simd_level_supported(candidate)) level = candidate;
-  }
-  if (const char* cap = std::getenv("DEFLECT_SIMD"); cap != nullptr && *cap != '\0') {
-    const SimdLevel* asked = std::find_if(std::begin(kLevels), std::end(kLevels),
-                                          [&](SimdLevel l) { return std::strcmp(cap, simd_level_name(l)) == 0; });
-    if (asked == std::end(kLevels)) {
-      throw std::invalid_argument("DEFLECT_SIMD=" + std::string(cap) + ": expected sse2, avx2 or avx512");
-    }
-    if (static_cast<int>(*asked) < static_cast<int>(level)) level = *asked;
-  }
-  return level;
-}
-
 }  // namespace
 
-const char* simd_level_name(SimdLevel level) {
-  switch (level) {
-    case SimdLevel::avx2: return "avx2";
-    case SimdLevel::avx512: return "avx512";
-    case SimdLevel::sse2: break;
-  }
-  return "sse2";
-}
-
-bool simd_level_supported(SimdLevel level) {
-  __builtin_cpu_init();
-  switch (level) {
-    case SimdLevel::avx2: return __builtin_cpu_supports("avx2");
-    case SimdLevel::avx512: return __builtin_cpu_supports("avx512f");
-    case SimdLevel::sse2: break;
-  }
-  return true;
-}
-
-SimdLevel best_simd_level() {
-  static const SimdLevel level = host_simd_level();
-  return level;
-}
-
 void evaluate_pair_geometry(KernelType kernel, SimdLevel level, const BatchSide* sides, SolidPairBatch& batch) {
-  dispatch<Geometry>(kernel, level, sides, ViscosityParameters{}, batch);
+  lanes::dispatch<Geometry>(kernel, level, sides, batch);
 }
 
 void evaluate_solid_batch(KernelType kernel, SimdLevel level, const BatchSide* sides, const ViscosityParameters& viscosity,
                           bool any_damage, SolidPairBatch& batch) {
   if (any_damage) {
-    dispatch<Terms<true>>(kernel, level, sides, viscosity, batch);
+    lanes::dispatch<Terms<true>>(kernel, level, sides, viscosity, batch);
   } else {
-    dispatch<Terms<false>>(kernel, level, sides, viscosity, batch);
+    lanes::dispatch<Terms<false>>(kernel, level, sides, viscosity, batch);
   }
 }
 

@@ -47,9 +47,16 @@ struct ViscousTerm {
 PairCounts velocity_gradients(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
                               ActiveParticles active = {});
 
+/// Which form of a gas sweep runs: the batch (pair/gas_pair_batch.hpp), several pairs per
+/// instruction, where it applies (an AVX2 host; for the force sweep, no reconstruction and no
+/// conductivity), else the scalar sweep; or the scalar sweep always (the tests' reference). Both
+/// give the same numbers bit for bit.
+enum class GasPairEngine { batched, scalar };
+
 /// rho_i = m_i W(0, h_i) + sum_j m_j W(r_ij, h_i) for owned particles.
 /// Reads position, mass, smoothing length; writes density.
-PairCounts sum_density(ParticleStore& store, const PairList& pairs, const Kernel& kernel);
+PairCounts sum_density(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
+                       GasPairEngine engine = GasPairEngine::batched);
 
 // Every pair sweep takes the (skin-enlarged) pair list and returns what it counted of it
 // (pair_loop.hpp, PairCounts).
@@ -65,7 +72,7 @@ PairCounts sum_density(ParticleStore& store, const PairList& pairs, const Kernel
 /// `exchange`, if given, records every visited pair's momentum and energy exchange (time bins).
 PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const Kernel& kernel,
                              const ViscosityParameters& viscosity, ActiveParticles active = {},
-                             PairExchange* exchange = nullptr);
+                             PairExchange* exchange = nullptr, GasPairEngine engine = GasPairEngine::batched);
 
 /// h_i = nodes_per_h (m_i / rho_i)^(1/3), changed by at most `max_ratio` per call, kept in
 /// [h_min, h_max]. Reads mass, density; writes smoothing length of owned particles.

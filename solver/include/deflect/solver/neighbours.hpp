@@ -10,6 +10,7 @@
 // hands the pair loops the whole list; the loop engine (pair_loop.hpp) skips the pairs beyond
 // the support.
 #include "deflect/solver/particles.hpp"
+#include "deflect/solver/simd.hpp"
 
 #include <array>
 #include <cstdint>
@@ -43,11 +44,13 @@ void map_self_images(PairList& pairs, std::span<const Vec3> positions, std::size
                      std::vector<std::uint32_t> image_owner);
 
 /// Cell-linked lists on a hierarchy of cell sizes (one level per factor 2 of h), half stencil
-/// within a level, owned particles and ghosts binned together; neighbours.cpp says how each pair
-/// is found exactly once and why the order is deterministic. Keeps its bins and per-thread
-/// buffers between calls (no allocation per build once warm).
+/// within a level, owned particles and ghosts binned on the same grids; neighbours.cpp says how
+/// each pair is found exactly once and why the order is deterministic. Only owned particles scan.
+/// Keeps its bins and per-thread buffers between calls (no allocation per build once warm).
 class CellPairSearch {
  public:
+  /// `simd`: the instruction set of the candidate test (the same list at every level).
+  explicit CellPairSearch(pair::SimdLevel simd = pair::best_simd_level()) : simd_(simd) {}
   /// Every pair with r_ij < kernel_extent * max(h_i, h_j), each once, no ghost-ghost pair.
   void find(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
             double kernel_extent, PairList& pairs);
@@ -55,6 +58,17 @@ class CellPairSearch {
   std::size_t levels() const { return levels_.size(); }
 
  private:
+  /// The owned particles or the ghosts of one level, sorted by cell (CSR), ascending within a
+  /// cell, with their coordinates and reaches copied in that order (each row of cells is one
+  /// contiguous run of memory, read as separate arrays so that the candidate test vectorises).
+  struct Bins {
+    std::size_t count = 0;
+    std::vector<std::uint32_t> cell_start;  // offsets into members, one per cell + 1
+    std::vector<std::uint32_t> fill;        // scratch of the counting sort
+    std::vector<std::uint32_t> members;     // particle indices
+    std::vector<double> x, y, z;            // [m] their positions
+    std::vector<double> reach;              // [m] their extent * h
+  };
   struct Level {
     Vec3 lower = Vec3::Zero(), upper = Vec3::Zero();  // [m] bounding box of the level's particles
     double cell = 0.0, inv_cell = 0.0;                 // [m], [1/m]
@@ -62,23 +76,21 @@ class CellPairSearch {
     int span = 1;                                      // cells a partner can be away, per axis
     std::array<int, 3> dims{1, 1, 1};
     std::size_t count = 0;
-    std::vector<std::uint32_t> cell_start;  // CSR offsets into members, one per cell + 1
-    std::vector<std::uint32_t> fill;        // scratch of the counting sort
-    std::vector<std::uint32_t> members;     // particle indices, by cell, ascending within a cell
-    std::vector<Vec3> member_x;             // [m] their positions, in the same order (contiguous scans)
-    std::vector<double> member_reach;       // [m] their extent * h
+    Bins owned, ghosts;
     std::array<int, 3> coordinates(const Vec3& p) const;
     std::size_t index(int x, int y, int z) const {
       return (static_cast<std::size_t>(z) * dims[1] + static_cast<std::size_t>(y)) * dims[0] + static_cast<std::size_t>(x);
     }
   };
-  void bin(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, double kernel_extent);
-  void scan_particle(std::uint32_t i, std::size_t n_owned, PairList& out, std::vector<std::uint32_t>& partners) const;
+  void bin(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
+           double kernel_extent);
+  void scan_particle(std::uint32_t i, PairList& out, std::vector<std::uint32_t>& partners) const;
 
+  pair::SimdLevel simd_;
   std::vector<Level> levels_;
   std::vector<std::uint8_t> level_of_;
   std::vector<std::uint32_t> cell_of_;  // cell index within the particle's level
-  std::vector<std::uint32_t> slot_of_;  // position in its level's cell-ordered members
+  std::vector<std::uint32_t> slot_of_;  // position in its level's cell-ordered owned bins (owned only)
   std::vector<PairList> per_thread_;
   std::vector<std::vector<std::uint32_t>> partners_;  // per thread: one particle's candidates
 };

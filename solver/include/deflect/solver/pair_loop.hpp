@@ -14,6 +14,7 @@
 #include "deflect/solver/parallel.hpp"
 #include "deflect/solver/particles.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <span>
@@ -176,19 +177,36 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
 
 /// The batched form of for_each_pair<Cutoff::symmetric>, for pair functions evaluated several
 /// pairs per instruction (pair/solid_pair_batch.hpp). The engine fills a `Batch` with up to
-/// Batch::capacity listed pairs that have an active member (i, j and the list place k of each
-/// slot); geometry(batch) computes every slot's r_ij and its cut-off flags in_reach
+/// Batch::capacity listed pairs that have an active member (listed_i, listed_j and the list place
+/// k of each slot: with every particle active, a slice of the list itself); geometry(batch) computes every slot's r_ij and its cut-off flags in_reach
 /// (r < extent max(h_i, h_j)) and in_support (r < extent h_ij), for_each_pair's two tests; the
 /// engine counts the slots in reach, keeps those in the support (in order, batch.keep), and
 /// terms(batch) evaluates only those; then scatter(batch, receiver_i, receiver_j) adds them slot
 /// after slot (receiver_x[s]: the slot's member's accumulator, or nullptr). The sums are formed in
 /// list order, exactly as for_each_pair forms them.
+/// Per list member, the owned particle that receives its side of a pair (receiving_accumulator's
+/// answer as an index, kNone for nobody), formed once per sweep so that the batched engine looks
+/// each slot's receivers up with one load instead of the owned / image / active tests.
+struct ReceiverTable {
+  static constexpr std::uint32_t kNone = PairList::kNotAnImage;
+  std::vector<std::uint32_t> index;  // owned particles, then the ghosts that are self-images
+  void build(const PairList& pairs, std::size_t n_owned, ActiveParticles active) {
+    index.resize(n_owned + pairs.image_owner.size());
+    parallel_for(index.size(), [&](std::size_t p) {
+      const std::uint32_t r = p < n_owned ? static_cast<std::uint32_t>(p) : pairs.image_owner[p - n_owned];
+      index[p] = r < n_owned && active(r) ? r : kNone;
+    });
+  }
+  std::uint32_t operator()(std::uint32_t p) const { return p < index.size() ? index[p] : kNone; }
+};
+
 template <class Batch, class Acc, class GeometryFn, class TermsFn, class ScatterFn>
 PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, PairAccumulators<Acc>& acc,
                                  GeometryFn&& geometry, TermsFn&& terms, ScatterFn&& scatter, ActiveParticles active = {}) {
   const std::uint32_t* first = pairs.first.data();
   const std::uint32_t* second = pairs.second.data();
-  const bool images = !pairs.image_owner.empty();
+  ReceiverTable& receivers = thread_scratch<ReceiverTable>();
+  receivers.build(pairs, n_owned, active);
   return for_each_thread_block(pairs.size(), n_owned, acc, [&](Block block, Acc* out, PairCounts& seen) {
     Batch batch;  // ~25 kB with the receivers, on this thread's stack, reused for every batch of the block
     Acc* receiver_i[Batch::capacity];
@@ -201,14 +219,13 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
       // is also in reach, h_ij <= max(h_i, h_j)).
       std::size_t kept = 0;
       for (std::size_t s = 0; s < batch.count; ++s) {
-        Acc* acc_i = receiving_accumulator(pairs, images, batch.i[s], n_owned, active, out);
-        Acc* acc_j = receiving_accumulator(pairs, images, batch.j[s], n_owned, active, out);
+        const std::uint32_t r_i = receivers(batch.listed_i[s]), r_j = receivers(batch.listed_j[s]);
         const std::size_t in_reach = batch.in_reach[s] != 0;
         seen.pairs += in_reach;
-        seen.owned_links += in_reach * ((acc_i != nullptr) + (acc_j != nullptr));
+        seen.owned_links += in_reach * ((r_i != ReceiverTable::kNone) + (r_j != ReceiverTable::kNone));
         batch.keep(s, kept);
-        receiver_i[kept] = acc_i;
-        receiver_j[kept] = acc_j;
+        receiver_i[kept] = r_i == ReceiverTable::kNone ? nullptr : out + r_i;
+        receiver_j[kept] = r_j == ReceiverTable::kNone ? nullptr : out + r_j;
         kept += batch.in_support[s] != 0;
       }
       batch.count = kept;
@@ -218,9 +235,23 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
       }
       batch.count = 0;
     };
+    if (active.all()) {
+      // Every listed pair: the batch is a plain slice of the list.
+      for (std::size_t k0 = block.begin; k0 < block.end; k0 += Batch::capacity) {
+        const std::size_t count = std::min(Batch::capacity, block.end - k0);
+        batch.listed_i = first + k0;
+        batch.listed_j = second + k0;
+        for (std::size_t s = 0; s < count; ++s) batch.k[s] = k0 + s;
+        batch.count = count;
+        flush();
+      }
+      return;
+    }
+    batch.listed_i = batch.i;  // the engine gathers the slots with an active member
+    batch.listed_j = batch.j;
     for (std::size_t k = block.begin; k < block.end; ++k) {
       const std::uint32_t i = first[k], j = second[k];
-      if (!active.all() && !(active(i) || active(j))) continue;  // no member at a sync point
+      if (!(active(i) || active(j))) continue;  // no member at a sync point
       batch.i[batch.count] = i;
       batch.j[batch.count] = j;
       batch.k[batch.count] = k;

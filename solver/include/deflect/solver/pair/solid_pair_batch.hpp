@@ -16,6 +16,7 @@
 // time (best_simd_level), so one generic x86-64 binary uses the host's vector units.
 #include "deflect/solver/kernel.hpp"
 #include "deflect/solver/numerics.hpp"
+#include "deflect/solver/simd.hpp"
 
 #include <cstddef>
 #include <cstdint>
@@ -43,6 +44,10 @@ struct BatchSide {
 struct SolidPairBatch {
   static constexpr std::size_t capacity = 128;
   std::size_t count = 0;
+  // The slots' members as listed (the engine points these at a slice of the pair list, or at i
+  // and j), and after keep() the members of the slots kept.
+  const std::uint32_t* listed_i = i;
+  const std::uint32_t* listed_j = j;
   std::uint32_t i[capacity], j[capacity];
   std::size_t k[capacity];  // the pair's place in the list
   // Cut-off of the slot: r < extent max(h_i, h_j) (the pair counts), r < extent h_ij (it interacts).
@@ -59,7 +64,7 @@ struct SolidPairBatch {
 
   /// Moves slot `from` to slot `to` (to <= from): the fields the terms are evaluated from.
   void keep(std::size_t from, std::size_t to) {
-    i[to] = i[from], j[to] = j[from], k[to] = k[from];
+    i[to] = listed_i[from], j[to] = listed_j[from], k[to] = k[from];
     rx[to] = rx[from], ry[to] = ry[from], rz[to] = rz[from], r2[to] = r2[from], h_ij[to] = h_ij[from];
   }
 };
@@ -85,15 +90,6 @@ struct SolidSums {
     }
   }
 };
-
-/// Vector instruction sets the batch kernel is compiled for.
-enum class SimdLevel { sse2, avx2, avx512 };
-
-const char* simd_level_name(SimdLevel level);
-/// Whether this host's processor (and OS) runs `level`.
-bool simd_level_supported(SimdLevel level);
-/// The widest level this host runs; DEFLECT_SIMD=sse2|avx2|avx512 caps it (never raises it).
-SimdLevel best_simd_level();
 
 /// Fills r_ij, r2, h_ij, in_reach and in_support of every slot of `batch` from sides[i], sides[j]
 /// (positions and h), with the instruction set `level` (which the host must run).
