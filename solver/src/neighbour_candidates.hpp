@@ -15,15 +15,22 @@ struct Candidate {
   double x = 0.0, y = 0.0, z = 0.0, reach = 0.0;
 };
 
-/// Extra slots past `found + (end - begin)` that collect_partners may write (whole vectors).
+/// One contiguous run of candidates: members[begin, end) of a cell row, with their positions [m]
+/// and reaches [m] in the same order.
+struct CandidateRun {
+  const double *x, *y, *z, *reach;
+  const std::uint32_t* members;
+  std::uint32_t begin, end;
+};
+
+/// Extra slots past `found` + the runs' candidates that collect_partners may write (whole vectors).
 inline constexpr std::size_t kCollectSlack = 16;
 
-/// Appends members[b] for every b in [begin, end) with |x_i - x_b|^2 < max(R_i, reach[b])^2 to
-/// out[found...], in order, and returns the new count. `out` must hold found + (end - begin) +
-/// kCollectSlack entries. `level`: the instruction set (which the host must run); every level
-/// gives the same list.
-std::size_t collect_partners(pair::SimdLevel level, const Candidate& probe, const double* x, const double* y, const double* z,
-                             const double* reach, const std::uint32_t* members, std::uint32_t begin,
-                             std::uint32_t end, std::uint32_t* out, std::size_t found);
+/// Appends, run after run and in order within each, members[b] of every candidate b with
+/// |x_i - x_b|^2 < max(R_i, reach[b])^2 to out[found...], and returns the new count. `out` must
+/// hold found + (all runs' candidates) + kCollectSlack entries. `level`: the instruction set (which
+/// the host must run); every level gives the same list.
+std::size_t collect_partners(pair::SimdLevel level, const Candidate& probe, const CandidateRun* runs, std::size_t n_runs,
+                             std::uint32_t* out, std::size_t found);
 
 }  // namespace deflect::solver::detail

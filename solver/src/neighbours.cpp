@@ -195,14 +195,15 @@ void CellPairSearch::scan_particle(std::uint32_t i, PairList& out, std::vector<s
   const std::uint32_t a = slot_of_[i];
   const std::size_t cell = cell_of_[i];
   const Candidate probe{grid.owned.x[a], grid.owned.y[a], grid.owned.z[a], grid.owned.reach[a]};
-  std::size_t found = 0;
-  // Every member of bins[begin, end) within max(R_i, R_j) is appended to partners.
+  // The candidates come as runs of contiguous members (one per cell row); all of them are tested in
+  // one call, with the instruction set picked for the host.
+  static thread_local std::vector<detail::CandidateRun> runs;
+  runs.clear();
+  std::size_t candidates = 0;
   auto collect = [&](const Bins& bins, std::uint32_t begin, std::uint32_t end) {
     if (begin >= end) return;
-    const std::size_t need = found + (end - begin) + detail::kCollectSlack;
-    if (partners.size() < need) partners.resize(2 * need);
-    found = collect_partners(simd_, probe, bins.x.data(), bins.y.data(), bins.z.data(), bins.reach.data(),
-                             bins.members.data(), begin, end, partners.data(), found);
+    runs.push_back({bins.x.data(), bins.y.data(), bins.z.data(), bins.reach.data(), bins.members.data(), begin, end});
+    candidates += end - begin;
   };
   // The rows along x of the level's stencil: the half space ahead (dz > 0, or dz = 0 and dy > 0, or
   // the cell's own row beyond it) or the whole stencil, each cut to the x range a partner within
@@ -277,6 +278,8 @@ void CellPairSearch::scan_particle(std::uint32_t i, PairList& out, std::vector<s
     const Level& coarse = levels_[l];
     ball_rows(coarse, coarse.ghosts, coarse.reach_max * (1.0 + 1e-9));
   }
+  if (partners.size() < candidates + detail::kCollectSlack) partners.resize(2 * (candidates + detail::kCollectSlack));
+  const std::size_t found = collect_partners(simd_, probe, runs.data(), runs.size(), partners.data(), 0);
   out.first.insert(out.first.end(), found, i);
   out.second.insert(out.second.end(), partners.begin(), partners.begin() + static_cast<std::ptrdiff_t>(found));
 }
