@@ -304,11 +304,10 @@ void Simulation::step_global() {
 
   kick(0.5 * dt);
   if (integrate_density) apply_density_floor(rho_half);
-  if (has_solids_) kick_solid_state(0.5 * dt, SolidUpdate::kick);
+  if (has_solids_) kick_solid_state(0.5 * dt, 0.5 * dt);
   parallel_for(store_.n_owned(), [&](std::size_t i) { x[i] += dt * v_half[i]; });
   predict(0.5 * dt);
   if (integrate_density) apply_density_floor(rho);
-  if (has_solids_) kick_solid_state(0.5 * dt, SolidUpdate::predict);
   time_ += dt;
   ++step_;
   // Re-partitioning (and wrapping into the periodic box) happens in compute_derivatives, with a
@@ -318,14 +317,13 @@ void Simulation::step_global() {
   compute_derivatives();
   kick(0.5 * dt);
   if (integrate_density) apply_density_floor(rho_half);
-  if (has_solids_) kick_solid_state(0.5 * dt, SolidUpdate::kick);
+  if (has_solids_) kick_solid_state(0.5 * dt, 0.0);
   // The corrected end-of-step state equals the half-step state after the second kick.
   parallel_for(store_.n_owned(), [&](std::size_t i) {
     v[i] = v_half[i];
     u[i] = u_half[i];
     if (integrate_density) rho[i] = rho_half[i];
   });
-  if (has_solids_) kick_solid_state(0.0, SolidUpdate::predict);
   update_material_state(Stage::committed);
   check_state();
   statistics_.substeps = 1;
@@ -358,10 +356,12 @@ void Simulation::check_energy_growth() const {
   throw SimulationError(message.str());
 }
 
-void Simulation::kick_solid_state(double half_dt, SolidUpdate update) {
+void Simulation::kick_solid_state(double kick_dt, double predict_dt) {
   // S, s = D^(1/3), the activation strain and eps_v follow the same kick-drift-kick as u and rho:
-  // `kick` advances the running (half-step) state, `predict` sets the state the next derivative
-  // evaluation sees to running + half_dt * rate (with half_dt = 0: the corrected end-of-step state).
+  // the running (half-step) state is kicked, and the state the next derivative evaluation sees is
+  // running + predict_dt * rate (predict_dt = 0: the corrected end-of-step state). Nothing between
+  // the step's kick and predict changes these fields, so the two are one pass over memory, with
+  // the same operations as two.
   auto& S = store_.get<field::DeviatoricStress>();
   auto& S_half = store_.get<field::DeviatoricStressHalf>();
   const auto& S_rate = store_.get<field::DeviatoricStressRate>();
@@ -374,18 +374,18 @@ void Simulation::kick_solid_state(double half_dt, SolidUpdate update) {
   auto& eps = store_.get<field::VolumetricStrain>();
   auto& eps_half = store_.get<field::VolumetricStrainHalf>();
   const auto& eps_rate = store_.get<field::VolumetricStrainRate>();
-  const bool kick = update == SolidUpdate::kick;
   parallel_for(store_.n_owned(), [&](std::size_t i) {
     for (int c = 0; c < 6; ++c) {
-      const double S_next = S_half[i][c] + half_dt * S_rate[i][c];
-      const double E_next = E_half[i][c] + half_dt * E_rate[i][c];
-      (kick ? S_half[i][c] : S[i][c]) = S_next;
-      (kick ? E_half[i][c] : E[i][c]) = E_next;
+      S_half[i][c] = S_half[i][c] + kick_dt * S_rate[i][c];
+      S[i][c] = S_half[i][c] + predict_dt * S_rate[i][c];
+      E_half[i][c] = E_half[i][c] + kick_dt * E_rate[i][c];
+      E[i][c] = E_half[i][c] + predict_dt * E_rate[i][c];
     }
     // Damage never exceeds 1 (s = D^(1/3) <= 1).
-    const double s_next = std::min(1.0, s_half[i] + half_dt * s_rate[i]);
-    (kick ? s_half[i] : s[i]) = s_next;
-    (kick ? eps_half[i] : eps[i]) = eps_half[i] + half_dt * eps_rate[i];
+    s_half[i] = std::min(1.0, s_half[i] + kick_dt * s_rate[i]);
+    s[i] = std::min(1.0, s_half[i] + predict_dt * s_rate[i]);
+    eps_half[i] = eps_half[i] + kick_dt * eps_rate[i];
+    eps[i] = eps_half[i] + predict_dt * eps_rate[i];
   });
 }
 

@@ -197,7 +197,6 @@ struct ReceiverTable {
       index[p] = r < n_owned && active(r) ? r : kNone;
     });
   }
-  std::uint32_t operator()(std::uint32_t p) const { return p < index.size() ? index[p] : kNone; }
 };
 
 template <class Batch, class Acc, class GeometryFn, class TermsFn, class ScatterFn>
@@ -217,17 +216,26 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
       // Without branches on the cut-off, which is a coin toss for the predictor: every slot is
       // copied to the next free place, which advances only for a slot in the support (such a slot
       // is also in reach, h_ij <= max(h_i, h_j)).
-      std::size_t kept = 0;
-      for (std::size_t s = 0; s < batch.count; ++s) {
-        const std::uint32_t r_i = receivers(batch.listed_i[s]), r_j = receivers(batch.listed_j[s]);
+      // The counts and the table live in locals: the batch's stores could alias them for the
+      // compiler, which would then keep them in memory, one load and store per slot.
+      std::size_t kept = 0, in_reach_count = 0, links = 0;
+      const std::uint32_t* table = receivers.index.data();
+      const std::size_t table_size = receivers.index.size();
+      const std::size_t count = batch.count;
+      for (std::size_t s = 0; s < count; ++s) {
+        const std::uint32_t p = batch.listed_i[s], q = batch.listed_j[s];
+        const std::uint32_t r_i = p < table_size ? table[p] : ReceiverTable::kNone;
+        const std::uint32_t r_j = q < table_size ? table[q] : ReceiverTable::kNone;
         const std::size_t in_reach = batch.in_reach[s] != 0;
-        seen.pairs += in_reach;
-        seen.owned_links += in_reach * ((r_i != ReceiverTable::kNone) + (r_j != ReceiverTable::kNone));
+        in_reach_count += in_reach;
+        links += in_reach * ((r_i != ReceiverTable::kNone) + (r_j != ReceiverTable::kNone));
         batch.keep(s, kept);
         receiver_i[kept] = r_i == ReceiverTable::kNone ? nullptr : out + r_i;
         receiver_j[kept] = r_j == ReceiverTable::kNone ? nullptr : out + r_j;
         kept += batch.in_support[s] != 0;
       }
+      seen.pairs += in_reach_count;
+      seen.owned_links += links;
       batch.count = kept;
       if (kept > 0) {
         terms(batch);

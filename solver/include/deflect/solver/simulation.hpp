@@ -133,8 +133,9 @@ class Simulation {
   void update_material_state(Stage stage);
   void select_active_members();
   void solid_rates();
-  enum class SolidUpdate { kick, predict };
-  void kick_solid_state(double half_dt, SolidUpdate update);
+  /// Kicks the running (half-step) solid state by kick_dt times its rates, then sets the state the
+  /// next evaluation sees to running + predict_dt * rate: one pass where the step had two.
+  void kick_solid_state(double kick_dt, double predict_dt);
   double stable_time_step() const;  // collective
   void check_state() const;         // collective; throws SimulationError
   void check_energy_growth() const; // collective; throws SimulationError past max_energy_growth
