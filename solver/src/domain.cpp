@@ -105,7 +105,9 @@ std::vector<Domain::FieldCopier> Domain::field_copiers(unsigned with_role, unsig
 }
 
 void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
-  store.resize_ghosts(0);
+  // The old ghosts stay until the new count is known, so that resizing to it zeroes only the
+  // columns' growth, not every field of every ghost at each rebuild (the plan below reads owned
+  // particles only; the ghost-role fields are then sent, and no other field of a ghost is read).
   const std::size_t n = store.n_owned();
   const auto& x = store.get<field::Position>();
   const auto& h = store.get<field::SmoothingLength>();

@@ -94,7 +94,10 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, std
     grid.upper = grid.count == 0 ? x[i] : grid.upper.cwiseMax(x[i]);
     grid.reach_max = std::max(grid.reach_max, kernel_extent * h[i]);
     ++grid.count;
-    ++(i < n_owned ? grid.owned : grid.ghosts).count;
+    Bins& bins = i < n_owned ? grid.owned : grid.ghosts;
+    bins.lower = bins.count == 0 ? x[i] : bins.lower.cwiseMin(x[i]);
+    bins.upper = bins.count == 0 ? x[i] : bins.upper.cwiseMax(x[i]);
+    ++bins.count;
   }
   for (auto& grid : levels_) {
     // Cells of half the level's largest reach: the stencil then reaches two cells each way and
@@ -248,7 +251,7 @@ void CellPairSearch::scan_particle(std::uint32_t i, PairList& out, std::vector<s
   };
   // The rows of another level's grid that meet the ball of `radius` around i.
   auto ball_rows = [&](const Level& other, const Bins& bins, double radius) {
-    if (bins.count == 0) return;
+    if (!bins.near(probe.x, probe.y, probe.z, radius)) return;
     const double xi[3] = {probe.x, probe.y, probe.z};
     std::array<int, 3> lo{}, hi{};
     for (int ax = 0; ax < 3; ++ax) {
@@ -265,8 +268,9 @@ void CellPairSearch::scan_particle(std::uint32_t i, PairList& out, std::vector<s
   // Owned partners of the same level: the own cell's later particles, then the half stencil.
   collect(grid.owned, a + 1, grid.owned.cell_start[cell + 1]);
   stencil_rows(grid.owned, true);
-  // Ghosts of the same level: the whole stencil.
-  if (grid.ghosts.count > 0) stencil_rows(grid.ghosts, false);
+  // Ghosts of the same level: the whole stencil, unless no ghost is within reach (the halo of a
+  // rank is a thin layer; most owned particles are far from it).
+  if (grid.ghosts.near(probe.x, probe.y, probe.z, grid.reach_max)) stencil_rows(grid.ghosts, false);
   // Lower levels: i has the larger reach, so it owns these pairs, with owned and ghost partners.
   for (int l = 0; l < level; ++l) {
     const Level& fine = levels_[static_cast<std::size_t>(l)];

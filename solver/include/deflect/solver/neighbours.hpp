@@ -68,6 +68,14 @@ class CellPairSearch {
     std::vector<std::uint32_t> members;     // particle indices
     std::vector<double> x, y, z;            // [m] their positions
     std::vector<double> reach;              // [m] their extent * h
+    Vec3 lower = Vec3::Zero(), upper = Vec3::Zero();  // [m] their bounding box (empty bins: never read)
+    /// Whether some member may lie within `radius` of p (false when the bins are empty). A hair
+    /// wider, so that the rounding of the box never drops a partner.
+    bool near(double px, double py, double pz, double radius) const {
+      const double r = radius * (1.0 + 1e-9);
+      return count > 0 && px > lower[0] - r && px < upper[0] + r && py > lower[1] - r && py < upper[1] + r &&
+             pz > lower[2] - r && pz < upper[2] + r;
+    }
   };
   struct Level {
     Vec3 lower = Vec3::Zero(), upper = Vec3::Zero();  // [m] bounding box of the level's particles

@@ -140,10 +140,14 @@ class FieldStore {
   void permute_owned(const std::vector<std::size_t>& order) {
     resize_ghosts(0);
     for_each_field([&](auto tag) {
+      using T = typename decltype(tag)::type;
       auto& column = get<decltype(tag)>();
-      std::vector<typename decltype(tag)::type> reordered(order.size());
+      // Into a scratch column that then swaps with this one: the next field of the same type
+      // reuses the old storage, so a re-partition allocates (and page-faults) nothing once warm.
+      static thread_local std::vector<T> reordered;
+      reordered.resize(order.size());
       for (std::size_t k = 0; k < order.size(); ++k) reordered[k] = column[order[k]];
-      column = std::move(reordered);
+      column.swap(reordered);
     });
     n_owned_ = size_ = order.size();
   }
