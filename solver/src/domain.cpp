@@ -13,6 +13,21 @@ namespace deflect::solver {
 
 namespace {
 
+/// memcpy of one field's record: the sizes the fields have (a double, a 3-vector, a 6-component
+/// tensor, a 3x3 matrix, ...) as compile-time copies, which the compiler inlines; a run-time size
+/// is a library call per field per ghost, a tenth of a step in a narrow periodic box.
+inline void copy_field(void* to, const void* from, std::size_t bytes) {
+  switch (bytes) {
+    case 1: std::memcpy(to, from, 1); return;
+    case 4: std::memcpy(to, from, 4); return;
+    case 8: std::memcpy(to, from, 8); return;
+    case 24: std::memcpy(to, from, 24); return;
+    case 48: std::memcpy(to, from, 48); return;
+    case 72: std::memcpy(to, from, 72); return;
+    default: std::memcpy(to, from, bytes); return;
+  }
+}
+
 /// Squared distance from a point to an axis-aligned box (0 inside).
 double squared_distance_to_box(const Vec3& x, const Vec3& lo, const Vec3& hi) {
   double d2 = 0.0;
@@ -227,8 +242,10 @@ void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copi
     recv_bytes[r] = static_cast<int>(recv_count_[r] * record);
     total_recv += recv_bytes[r];
   }
-  halo_send_.resize(total_send);
-  halo_recv_.resize(total_recv);
+  // Grown, never shrunk: a rebuild's records are larger than a refresh's, and growing again would
+  // zero the growth at every rebuild.
+  if (halo_send_.size() < total_send) halo_send_.resize(total_send);
+  if (halo_recv_.size() < total_recv) halo_recv_.resize(total_recv);
   std::vector<char>& send_buffer = halo_send_;
   std::vector<char>& recv_buffer = halo_recv_;
   // Every record has a fixed place in the buffers, so packing and unpacking split over threads.
@@ -241,9 +258,9 @@ void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copi
         const char* source = static_cast<const char*>(c.column(store)) + i * c.bytes;
         if (c.is_position) {
           const Vec3 shifted = *reinterpret_cast<const Vec3*>(source) + send_shift_[r][k];
-          std::memcpy(out, shifted.data(), c.bytes);
+          std::memcpy(out, shifted.data(), sizeof(Vec3));  // the position copier is one Vec3
         } else {
-          std::memcpy(out, source, c.bytes);
+          copy_field(out, source, c.bytes);
         }
         out += c.bytes;
       }
@@ -256,7 +273,7 @@ void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copi
     const char* in = recv_buffer.data() + k * record;
     const std::size_t ghost = first_ghost + k;
     for (const auto& c : copiers) {
-      std::memcpy(static_cast<char*>(c.column(store)) + ghost * c.bytes, in, c.bytes);
+      copy_field(static_cast<char*>(c.column(store)) + ghost * c.bytes, in, c.bytes);
       in += c.bytes;
     }
   });
@@ -287,7 +304,7 @@ void Domain::migrate(ParticleStore& store, const std::vector<int>& destination) 
   for (std::size_t i = 0; i < n; ++i) {
     char* out = send_buffer.data() + cursor[destination[i]];
     for (const auto& c : copiers) {
-      std::memcpy(out, static_cast<const char*>(c.column(store)) + i * c.bytes, c.bytes);
+      copy_field(out, static_cast<const char*>(c.column(store)) + i * c.bytes, c.bytes);
       out += c.bytes;
     }
     cursor[destination[i]] += record;
@@ -299,7 +316,7 @@ void Domain::migrate(ParticleStore& store, const std::vector<int>& destination) 
   const char* in = recv_buffer.data();
   for (std::size_t i = 0; i < n_new; ++i) {
     for (const auto& c : copiers) {
-      std::memcpy(static_cast<char*>(c.column(store)) + i * c.bytes, in, c.bytes);
+      copy_field(static_cast<char*>(c.column(store)) + i * c.bytes, in, c.bytes);
       in += c.bytes;
     }
   }
