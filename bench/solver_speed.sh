@@ -42,6 +42,11 @@ if [[ " $parts " == *" shock3d "* ]]; then
   out=$("$deflect" verify sod --config bench/configs/shock3d_like_lammps.json --json | tail -n 1)
   read -r d_updates d_steps d_wall < <(/usr/bin/python3 -c "import json,sys; d=json.loads(sys.argv[1]); print(d['particle_updates_per_second'], d['steps'], d['wall_seconds'])" "$out")
   echo "deflect 1x1: $d_updates particle-updates/s over $d_steps steps ($d_wall s)"
+  # The same geometry at LAMMPS's time step (dt / spacing = 0.05): equal work per step, since a skin
+  # list then lasts as many steps in both codes.
+  out=$("$deflect" verify sod --config bench/configs/shock3d_equal_step.json --json | tail -n 1)
+  read -r e_updates e_steps e_rebuilds e_wall < <(/usr/bin/python3 -c "import json,sys; d=json.loads(sys.argv[1]); print(d['particle_updates_per_second'], d['steps'], d['pair_rebuilds'], d['wall_seconds'])" "$out")
+  echo "deflect 1x1 at LAMMPS's time step: $e_updates particle-updates/s over $e_steps steps, $e_rebuilds list builds ($e_wall s)"
   shock3d=${LAMMPS_SHOCK3D:-}
   if [ -z "$shock3d" ] && ls "$PEERS_BUILD"/lammps_*.orig.tar.xz > /dev/null 2>&1; then
     tarball=$(ls "$PEERS_BUILD"/lammps_*.orig.tar.xz | head -n 1)
@@ -55,10 +60,11 @@ if [[ " $parts " == *" shock3d "* ]]; then
     read -r seconds steps atoms < <(grep -m1 "^Loop time" "$work/lammps_shock.out" | awk '{print $4, $9, $12}')
     /usr/bin/python3 -c "
 import sys
-d, sec, steps, atoms = map(float, sys.argv[1:])
+d, sec, steps, atoms, e = map(float, sys.argv[1:])
 l = steps * atoms / sec
 print(f'LAMMPS SPH 1 rank: {l:.3g} particle-updates/s ({int(steps)} steps, {int(atoms)} atoms)')
-print(f'shock3d, 1 core: deflect / LAMMPS particle-updates/s = {d / l:.2f} (> 1: deflect faster)')" "$d_updates" "$seconds" "$steps" "$atoms"
+print(f'shock3d, 1 core: deflect / LAMMPS particle-updates/s = {d / l:.2f} (> 1: deflect faster)')
+print(f'shock3d, 1 core, at equal time steps: deflect / LAMMPS particle-updates/s = {e / l:.2f}')" "$d_updates" "$seconds" "$steps" "$atoms" "$e_updates"
   else
     echo "LAMMPS shock3d: skipped (no $LMP or no shock3d input; set LAMMPS_SHOCK3D)"
   fi
