@@ -22,8 +22,8 @@
 // Pairs of two ghosts are never formed.
 //
 // Cells are half the level's largest reach wide; each particle scans the rows of cells of its
-// stencil, each row cut to the x range its ball can reach (rows of a grid are contiguous in the
-// cell-ordered copies of positions, so a scan is a sweep through memory).
+// stencil, on a level of full cells each row cut to the x range its ball can reach (rows of a grid
+// are contiguous in the cell-ordered copies of positions, so a scan is a sweep through memory).
 //
 // Determinism: particles are scanned in index order, cells within a level in grid order and
 // particles within a cell in index order (a stable counting sort), so the list is a function of
@@ -140,6 +140,12 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, std
     ++(i < n_owned ? grid.owned : grid.ghosts).cell_start[cell_of_[i] + 1];
   }
   for (auto& grid : levels_) {
+    std::size_t occupied = 0;
+    for (std::size_t c = 1; c < grid.owned.cell_start.size(); ++c) occupied += grid.owned.cell_start[c] != 0;
+    // Cutting a row to the x range the ball reaches costs a square root per row and saves the
+    // candidates at the row's ends: worth it for full cells (the shock tube: ~12 particles a cell),
+    // not for sparse ones (impact3d: ~3), where testing a few more candidates 8 at a time is cheaper.
+    grid.prune_rows = grid.owned.count > 6 * std::max<std::size_t>(occupied, 1);
     for (Bins* bins : {&grid.owned, &grid.ghosts}) {
       auto& start = bins->cell_start;
       for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
@@ -238,11 +244,13 @@ void CellPairSearch::scan_particle(std::uint32_t i, PairList& out, std::vector<s
         const double gy = gap(dy, fy);
         const double gyz2 = gy * gy + gz * gz;
         if (gyz2 >= prune2) continue;
-        const double half_width = std::sqrt(prune2 - gyz2);
-        int x_lo = cx + static_cast<int>(fx - half_width + shift) - shift;
-        int x_hi = cx + static_cast<int>(fx + half_width + shift) - shift;
-        x_lo = std::max({x_lo, cx - span, 0});
-        x_hi = std::min({x_hi, cx + span, grid.dims[0] - 1});
+        int x_lo = std::max(cx - span, 0);
+        int x_hi = std::min(cx + span, grid.dims[0] - 1);
+        if (grid.prune_rows) {
+          const double half_width = std::sqrt(prune2 - gyz2);
+          x_lo = std::max(x_lo, cx + static_cast<int>(fx - half_width + shift) - shift);
+          x_hi = std::min(x_hi, cx + static_cast<int>(fx + half_width + shift) - shift);
+        }
         if (half && dz == 0 && dy == 0) x_lo = std::max(x_lo, cx + 1);
         if (x_lo > x_hi) continue;
         collect(bins, bins.cell_start[grid.index(x_lo, ny, nz)], bins.cell_start[grid.index(x_hi, ny, nz) + 1]);

@@ -82,6 +82,7 @@ class CellPairSearch {
     double cell = 0.0, inv_cell = 0.0;                 // [m], [1/m]
     double reach_max = 0.0;                            // [m] largest extent*h on the level
     int span = 1;                                      // cells a partner can be away, per axis
+    bool prune_rows = true;                            // cut each stencil row to the ball's x range
     std::array<int, 3> dims{1, 1, 1};
     std::size_t count = 0;
     Bins owned, ghosts;
