@@ -73,16 +73,18 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, std
   double r_min = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) r_min = std::min(r_min, kernel_extent * h[i]);
   level_of_.resize(n);
-  int levels = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  // The per-particle passes run on the threads (each writes its own entries); the counting passes
+  // that follow stay serial, in index order.
+  parallel_for(n, [&](std::size_t i) {
     // The smallest L with R_min 2^L >= R_i (the loops correct log2's rounding at exact powers).
     const double reach = kernel_extent * h[i];
     int level = std::clamp(static_cast<int>(std::ceil(std::log2(reach / r_min))), 0, 60);
     while (level > 0 && r_min * std::ldexp(1.0, level - 1) >= reach) --level;
     while (level < 60 && r_min * std::ldexp(1.0, level) < reach) ++level;
     level_of_[i] = static_cast<std::uint8_t>(level);
-    levels = std::max(levels, level + 1);
-  }
+  });
+  int levels = 0;
+  for (std::size_t i = 0; i < n; ++i) levels = std::max(levels, level_of_[i] + 1);
   levels_.resize(static_cast<std::size_t>(levels));
   for (auto& grid : levels_) {
     grid.count = grid.owned.count = grid.ghosts.count = 0;
@@ -133,10 +135,13 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, std
   // Stable counting sort of every particle into its level's cells.
   cell_of_.resize(n);
   slot_of_.resize(n_owned);
-  for (std::size_t i = 0; i < n; ++i) {
-    Level& grid = levels_[level_of_[i]];
+  parallel_for(n, [&](std::size_t i) {
+    const Level& grid = levels_[level_of_[i]];
     const auto c = grid.coordinates(x[i]);
     cell_of_[i] = static_cast<std::uint32_t>(grid.index(c[0], c[1], c[2]));
+  });
+  for (std::size_t i = 0; i < n; ++i) {
+    Level& grid = levels_[level_of_[i]];
     ++(i < n_owned ? grid.owned : grid.ghosts).cell_start[cell_of_[i] + 1];
   }
   for (auto& grid : levels_) {
