@@ -185,6 +185,10 @@ std::array<int, 3> CellPairSearch::Level::coordinates(const Vec3& p) const {
 
 void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
                           double kernel_extent, PairList& pairs) {
+  if (!simd_chosen_) {
+    simd_ = pair::best_simd_level();
+    simd_chosen_ = true;
+  }
   bin(x, h, n_owned, kernel_extent);
   // Owned particles are scanned in index order (the Morton order of the domain), so that
   // consecutive pairs touch nearby particles; each thread takes a contiguous block of particles and

@@ -49,8 +49,11 @@ void map_self_images(PairList& pairs, std::span<const Vec3> positions, std::size
 /// Keeps its bins and per-thread buffers between calls (no allocation per build once warm).
 class CellPairSearch {
  public:
-  /// `simd`: the instruction set of the candidate test (the same list at every level).
-  explicit CellPairSearch(pair::SimdLevel simd = pair::best_simd_level()) : simd_(simd) {}
+  /// The candidate test runs with the host's best instruction set, looked up at the first find
+  /// (where a bad DEFLECT_SIMD fails the run, as it fails the pair sweeps); or with `simd`. The
+  /// list is the same at every level.
+  CellPairSearch() = default;
+  explicit CellPairSearch(pair::SimdLevel simd) : simd_(simd), simd_chosen_(true) {}
   /// Every pair with r_ij < kernel_extent * max(h_i, h_j), each once, no ghost-ghost pair.
   void find(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
             double kernel_extent, PairList& pairs);
@@ -95,7 +98,8 @@ class CellPairSearch {
            double kernel_extent);
   void scan_particle(std::uint32_t i, PairList& out, std::vector<std::uint32_t>& partners) const;
 
-  pair::SimdLevel simd_;
+  pair::SimdLevel simd_ = pair::SimdLevel::sse2;
+  bool simd_chosen_ = false;
   std::vector<Level> levels_;
   std::vector<std::uint8_t> level_of_;
   std::vector<std::uint32_t> cell_of_;  // cell index within the particle's level
