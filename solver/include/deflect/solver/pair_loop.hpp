@@ -126,14 +126,28 @@ PairCounts for_each_thread_block(std::size_t count, std::size_t n_owned, PairAcc
   return total;
 }
 
-/// The accumulator that receives member p's side of a pair: the owned particle itself, or the
-/// owner of a periodic self-image (`images`: the list has some), if it is active; else nullptr.
-template <class Acc>
-Acc* receiving_accumulator(const PairList& pairs, bool images, std::uint32_t p, std::size_t n_owned,
-                           ActiveParticles active, Acc* out) {
-  const std::uint32_t r = images ? pairs.receiver(p, n_owned) : p;
-  return r < n_owned && active(r) ? out + r : nullptr;
-}
+/// Per list member, the owned particle that receives its side of a pair: the particle itself if
+/// owned, the owner of a periodic self-image, or nobody (kNone: a ghost of another rank, or a
+/// receiver not at a sync point). Formed once per sweep, so that both engines look each member's
+/// receiver up with one load instead of the owned / image / active tests.
+struct ReceiverTable {
+  static constexpr std::uint32_t kNone = PairList::kNotAnImage;
+  std::vector<std::uint32_t> index;  // owned particles, then the ghosts that are self-images
+  void build(const PairList& pairs, std::size_t n_owned, ActiveParticles active) {
+    index.resize(n_owned + pairs.image_owner.size());
+    parallel_for(index.size(), [&](std::size_t p) {
+      const std::uint32_t r = p < n_owned ? static_cast<std::uint32_t>(p) : pairs.image_owner[p - n_owned];
+      index[p] = r < n_owned && active(r) ? r : kNone;
+    });
+  }
+  std::uint32_t operator()(std::uint32_t p) const { return p < index.size() ? index[p] : kNone; }
+  /// The accumulator of member p's receiver among `out`, or nullptr.
+  template <class Acc>
+  Acc* accumulator(std::uint32_t p, Acc* out) const {
+    const std::uint32_t r = (*this)(p);
+    return r == kNone ? nullptr : out + r;
+  }
+};
 
 /// Visits every listed pair inside the cut-off: fn(geometry, acc_i, acc_j) with acc_i (acc_j)
 /// the accumulator of i (j) if that particle is owned, else nullptr. Afterwards acc[i] holds each
@@ -147,7 +161,8 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
   const double extent2 = extent * extent;
   const std::uint32_t* first = pairs.first.data();
   const std::uint32_t* second = pairs.second.data();
-  const bool images = !pairs.image_owner.empty();  // periodic images of this rank's own particles
+  ReceiverTable& receivers = thread_scratch<ReceiverTable>();
+  receivers.build(pairs, n_owned, active);
   return for_each_thread_block(pairs.size(), n_owned, acc, [&](Block block, Acc* out, PairCounts& seen) {
     PairGeometry g;
     for (std::size_t k = block.begin; k < block.end; ++k) {
@@ -161,8 +176,8 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
       const double h_max = h_i > h_j ? h_i : h_j;
       const double reach = extent * h_max;
       if (g.r2 >= reach * reach) continue;  // outside both supports (the list's skin)
-      Acc* acc_i = receiving_accumulator(pairs, images, g.i, n_owned, active, out);
-      Acc* acc_j = receiving_accumulator(pairs, images, g.j, n_owned, active, out);
+      Acc* acc_i = receivers.accumulator(g.i, out);
+      Acc* acc_j = receivers.accumulator(g.j, out);
       ++seen.pairs;
       seen.owned_links += (acc_i != nullptr) + (acc_j != nullptr);
       g.h_ij = 0.5 * (h_i + h_j);
@@ -184,21 +199,6 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
 /// terms(batch) evaluates only those; then scatter(batch, receiver_i, receiver_j) adds them slot
 /// after slot (receiver_x[s]: the slot's member's accumulator, or nullptr). The sums are formed in
 /// list order, exactly as for_each_pair forms them.
-/// Per list member, the owned particle that receives its side of a pair (receiving_accumulator's
-/// answer as an index, kNone for nobody), formed once per sweep so that the batched engine looks
-/// each slot's receivers up with one load instead of the owned / image / active tests.
-struct ReceiverTable {
-  static constexpr std::uint32_t kNone = PairList::kNotAnImage;
-  std::vector<std::uint32_t> index;  // owned particles, then the ghosts that are self-images
-  void build(const PairList& pairs, std::size_t n_owned, ActiveParticles active) {
-    index.resize(n_owned + pairs.image_owner.size());
-    parallel_for(index.size(), [&](std::size_t p) {
-      const std::uint32_t r = p < n_owned ? static_cast<std::uint32_t>(p) : pairs.image_owner[p - n_owned];
-      index[p] = r < n_owned && active(r) ? r : kNone;
-    });
-  }
-};
-
 template <class Batch, class Acc, class GeometryFn, class TermsFn, class ScatterFn>
 PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, PairAccumulators<Acc>& acc,
                                  GeometryFn&& geometry, TermsFn&& terms, ScatterFn&& scatter, ActiveParticles active = {}) {
@@ -215,9 +215,9 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
       geometry(batch);
       // Without branches on the cut-off, which is a coin toss for the predictor: every slot is
       // copied to the next free place, which advances only for a slot in the support (such a slot
-      // is also in reach, h_ij <= max(h_i, h_j)).
-      // The counts and the table live in locals: the batch's stores could alias them for the
-      // compiler, which would then keep them in memory, one load and store per slot.
+      // is also in reach, h_ij <= max(h_i, h_j)). The counts and the table are read into locals
+      // (the lookup is ReceiverTable's): the batch's stores could alias them for the compiler,
+      // which would then keep them in memory, one load and store per slot.
       std::size_t kept = 0, in_reach_count = 0, links = 0;
       const std::uint32_t* table = receivers.index.data();
       const std::size_t table_size = receivers.index.size();

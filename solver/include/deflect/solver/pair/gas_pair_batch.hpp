@@ -24,16 +24,7 @@ struct GasBatchSide {
 };
 
 /// Up to `capacity` listed pairs of the gas force sweep (the fields as in SolidPairBatch).
-struct GasPairBatch {
-  static constexpr std::size_t capacity = 128;
-  std::size_t count = 0;
-  // The slots' members as listed (the engine points these at a slice of the pair list, or at i
-  // and j), and after keep() the members of the slots kept.
-  const std::uint32_t* listed_i = i;
-  const std::uint32_t* listed_j = j;
-  std::uint32_t i[capacity], j[capacity];
-  std::size_t k[capacity];
-  std::int64_t in_reach[capacity], in_support[capacity];
+struct GasPairBatch : PairBatchSlots {
   double rx[capacity], ry[capacity], rz[capacity];  // [m] r_ij = x_i - x_j
   double r2[capacity];                              // [m^2]
   double h_ij[capacity];                            // [m]
@@ -42,7 +33,7 @@ struct GasPairBatch {
   double work[capacity];                            // v_ij . grad_i W_ij
   double w[capacity];                               // W(r_ij, h_ij) [1/m^3]
   void keep(std::size_t from, std::size_t to) {
-    i[to] = listed_i[from], j[to] = listed_j[from], k[to] = k[from];
+    keep_slot(from, to);
     rx[to] = rx[from], ry[to] = ry[from], rz[to] = rz[from], r2[to] = r2[from], h_ij[to] = h_ij[from];
   }
 };
@@ -70,21 +61,13 @@ struct DensityBatchSide {
 
 /// Up to `capacity` listed pairs of the summed density. Its cut-off is r < extent max(h_i, h_j)
 /// (Cutoff::either): the geometry pass sets in_support = in_reach.
-struct DensityPairBatch {
-  static constexpr std::size_t capacity = 128;
-  std::size_t count = 0;
-  // The slots' members as listed (the engine points these at a slice of the pair list, or at i
-  // and j), and after keep() the members of the slots kept.
-  const std::uint32_t* listed_i = i;
-  const std::uint32_t* listed_j = j;
-  std::uint32_t i[capacity], j[capacity];
-  std::size_t k[capacity];
-  std::int64_t in_reach[capacity], in_support[capacity];
+struct DensityPairBatch : PairBatchSlots {
   double r2[capacity];   // [m^2]
   double w_i[capacity];  // W(r, h_i) where r < extent h_i, else 0 [1/m^3]
   double w_j[capacity];  // W(r, h_j) where r < extent h_j, else 0
   void keep(std::size_t from, std::size_t to) {
-    i[to] = listed_i[from], j[to] = listed_j[from], k[to] = k[from], r2[to] = r2[from];
+    keep_slot(from, to);
+    r2[to] = r2[from];
   }
 };
 

@@ -16,6 +16,7 @@
 // time (best_simd_level), so one generic x86-64 binary uses the host's vector units.
 #include "deflect/solver/kernel.hpp"
 #include "deflect/solver/numerics.hpp"
+#include "deflect/solver/pair/pair_batch.hpp"
 #include "deflect/solver/simd.hpp"
 
 #include <cstddef>
@@ -41,17 +42,7 @@ struct BatchSide {
 /// Up to `capacity` listed pairs. The engine fills i, j, k and count; evaluate_pair_geometry fills
 /// the geometry and cut-off flags; the engine then keeps the slots inside the support (moving
 /// them to the front, in order) and evaluate_solid_batch fills the pair terms of those.
-struct SolidPairBatch {
-  static constexpr std::size_t capacity = 128;
-  std::size_t count = 0;
-  // The slots' members as listed (the engine points these at a slice of the pair list, or at i
-  // and j), and after keep() the members of the slots kept.
-  const std::uint32_t* listed_i = i;
-  const std::uint32_t* listed_j = j;
-  std::uint32_t i[capacity], j[capacity];
-  std::size_t k[capacity];  // the pair's place in the list
-  // Cut-off of the slot: r < extent max(h_i, h_j) (the pair counts), r < extent h_ij (it interacts).
-  std::int64_t in_reach[capacity], in_support[capacity];
+struct SolidPairBatch : PairBatchSlots {
   double rx[capacity], ry[capacity], rz[capacity];  // [m] r_ij = x_i - x_j
   double r2[capacity];                              // [m^2]
   double h_ij[capacity];                            // [m] (h_i + h_j) / 2
@@ -64,7 +55,7 @@ struct SolidPairBatch {
 
   /// Moves slot `from` to slot `to` (to <= from): the fields the terms are evaluated from.
   void keep(std::size_t from, std::size_t to) {
-    i[to] = listed_i[from], j[to] = listed_j[from], k[to] = k[from];
+    keep_slot(from, to);
     rx[to] = rx[from], ry[to] = ry[from], rz[to] = rz[from], r2[to] = r2[from], h_ij[to] = h_ij[from];
   }
 };
