@@ -7,6 +7,7 @@
 #include <cstring>
 #include <limits>
 #include <numeric>
+#include <span>
 #include <stdexcept>
 
 namespace deflect::solver {
@@ -170,8 +171,15 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
     shifts = std::move(extended);
   }
 
-  send_index_.assign(size_, {});
-  send_shift_.assign(size_, {});
+  // The plan's vectors keep their storage between rebuilds: freed and grown again, each rebuild
+  // would return its megabytes to the system and page-fault them back in (the shock tube's 4
+  // ghosts per owned particle made that ~7 % of a run).
+  send_index_.resize(size_);
+  send_shift_.resize(size_);
+  for (int r = 0; r < size_; ++r) {
+    send_index_[r].clear();
+    send_shift_[r].clear();
+  }
   for (int dest = 0; dest < size_; ++dest) {
     const double* b = &all[13 * static_cast<std::size_t>(dest)];
     if (b[0] > b[3]) continue;  // that rank owns nothing
@@ -182,10 +190,12 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
       // Threads test contiguous blocks of particles; the blocks' picks are appended in block
       // order, so the plan (and the ghosts' order) is the one a single thread makes.
       const int threads = threads_for(n, 4096);
-      std::vector<std::vector<std::uint32_t>> picked(static_cast<std::size_t>(threads));
+      std::vector<std::vector<std::uint32_t>>& picked = picked_;
+      if (picked.size() < static_cast<std::size_t>(threads)) picked.resize(static_cast<std::size_t>(threads));
       parallel_region(threads, [&](int t) {
         const Block block = block_of(n, t, threads);
         auto& mine = picked[static_cast<std::size_t>(t)];
+        mine.clear();
         for (std::size_t i = block.begin; i < block.end; ++i) {
           const Vec3 xi = x[i] + shift;
           const double reach = kernel_extent * h[i];
@@ -194,7 +204,7 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
           if (reaches_them || inside_their_support) mine.push_back(static_cast<std::uint32_t>(i));
         }
       });
-      for (const auto& block : picked) {
+      for (const auto& block : std::span(picked).first(static_cast<std::size_t>(threads))) {
         send_index_[dest].insert(send_index_[dest].end(), block.begin(), block.end());
         send_shift_[dest].insert(send_shift_[dest].end(), block.size(), shift);
       }
@@ -232,14 +242,22 @@ void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copi
   std::size_t record = 0;
   for (const auto& c : copiers) record += c.bytes;
 
+  // Ghosts are stored by source rank in rank order. The rank's own periodic images are copied
+  // straight from their owners, field by field; only the other ranks' records go through the
+  // buffers (in a narrow periodic box the own images are most of the halo, and packing, MPI's copy
+  // to itself and unpacking were three passes over them).
   std::vector<int> send_bytes(size_), send_offset(size_), recv_bytes(size_), recv_offset(size_);
-  std::size_t total_send = 0, total_recv = 0;
+  std::vector<std::size_t> first_ghost_of(size_);
+  std::size_t total_send = 0, total_recv = 0, ghosts_before = store.n_owned();
   for (int r = 0; r < size_; ++r) {
+    first_ghost_of[r] = ghosts_before;
+    ghosts_before += recv_count_[r];
+    const bool remote = r != rank_;
     send_offset[r] = static_cast<int>(total_send);
-    send_bytes[r] = static_cast<int>(send_index_[r].size() * record);
+    send_bytes[r] = remote ? static_cast<int>(send_index_[r].size() * record) : 0;
     total_send += send_bytes[r];
     recv_offset[r] = static_cast<int>(total_recv);
-    recv_bytes[r] = static_cast<int>(recv_count_[r] * record);
+    recv_bytes[r] = remote ? static_cast<int>(recv_count_[r] * record) : 0;
     total_recv += recv_bytes[r];
   }
   // Grown, never shrunk: a rebuild's records are larger than a refresh's, and growing again would
@@ -250,6 +268,7 @@ void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copi
   std::vector<char>& recv_buffer = halo_recv_;
   // Every record has a fixed place in the buffers, so packing and unpacking split over threads.
   for (int r = 0; r < size_; ++r) {
+    if (r == rank_) continue;
     char* base = send_buffer.data() + send_offset[r];
     parallel_for(send_index_[r].size(), [&](std::size_t k) {
       const std::size_t i = send_index_[r][k];
@@ -266,17 +285,36 @@ void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copi
       }
     });
   }
+  if (rank_ < static_cast<int>(send_index_.size()) && !send_index_[rank_].empty()) {
+    const auto& own = send_index_[rank_];
+    const auto& shift = send_shift_[rank_];
+    const std::size_t first = first_ghost_of[rank_];
+    for (const auto& c : copiers) {
+      char* column = static_cast<char*>(c.column(store));
+      if (c.is_position) {
+        Vec3* x = reinterpret_cast<Vec3*>(column);
+        parallel_for(own.size(), [&](std::size_t k) { x[first + k] = x[own[k]] + shift[k]; });
+      } else {
+        const std::size_t bytes = c.bytes;
+        parallel_for(own.size(), [&](std::size_t k) { copy_field(column + (first + k) * bytes, column + own[k] * bytes, bytes); });
+      }
+    }
+  }
   MPI_Alltoallv(send_buffer.data(), send_bytes.data(), send_offset.data(), MPI_BYTE, recv_buffer.data(),
                 recv_bytes.data(), recv_offset.data(), MPI_BYTE, comm_);
-  const std::size_t first_ghost = store.n_owned();
-  parallel_for(ghost_sources_total_, [&](std::size_t k) {
-    const char* in = recv_buffer.data() + k * record;
-    const std::size_t ghost = first_ghost + k;
-    for (const auto& c : copiers) {
-      copy_field(static_cast<char*>(c.column(store)) + ghost * c.bytes, in, c.bytes);
-      in += c.bytes;
-    }
-  });
+  for (int r = 0; r < size_; ++r) {
+    if (r == rank_) continue;
+    const char* base = recv_buffer.data() + recv_offset[r];
+    const std::size_t first = first_ghost_of[r];
+    parallel_for(recv_count_[r], [&](std::size_t k) {
+      const char* in = base + k * record;
+      const std::size_t ghost = first + k;
+      for (const auto& c : copiers) {
+        copy_field(static_cast<char*>(c.column(store)) + ghost * c.bytes, in, c.bytes);
+        in += c.bytes;
+      }
+    });
+  }
 }
 
 void Domain::migrate(ParticleStore& store, const std::vector<int>& destination) {

@@ -14,7 +14,6 @@ namespace deflect::solver::pair {
 
 namespace {
 
-using lanes::add_into;
 using lanes::v2d;
 using lanes::v4d;
 
@@ -85,26 +84,54 @@ template <class W>
 }
 
 // a -= m f, du += m e (as a + (-(m f)), which rounds as a - m f); drho += m work, kernel density += m W.
+// As in the solid scatter (solid_pair_batch.cpp), the sums of the run's first member stay in
+// registers while consecutive slots share it, with the same values and operations as through memory.
+struct GasSumsInRegisters {
+  v4d head;     // a, du
+  v2d drho_kd;  // drho, kernel density
+  [[gnu::always_inline]] void load(const GasSums& acc) {
+    std::memcpy(&head, acc.a, sizeof head);
+    std::memcpy(&drho_kd, &acc.drho, sizeof drho_kd);
+  }
+  [[gnu::always_inline]] void store(GasSums& acc) const {
+    std::memcpy(acc.a, &head, sizeof head);
+    std::memcpy(&acc.drho, &drho_kd, sizeof drho_kd);
+  }
+  [[gnu::always_inline]] void add(const GasPairBatch& b, std::size_t s, double m, bool first_member, const v2d& work_w) {
+    const double fx = m * b.fx[s], fy = m * b.fy[s], fz = m * b.fz[s];
+    head += first_member ? v4d{-fx, -fy, -fz, m * b.energy_i[s]} : v4d{fx, fy, fz, m * b.energy_j[s]};
+    drho_kd += v2d(m * work_w);
+  }
+};
+
 [[gnu::always_inline]] inline void gas_scatter_lanes(const GasPairBatch& b, const GasBatchSide* sides,
                                                      GasSums* const* receiver_i, GasSums* const* receiver_j) {
   static_assert(offsetof(GasSums, du) == offsetof(GasSums, a) + 3 * sizeof(double) &&
                     offsetof(GasSums, kernel_density) == offsetof(GasSums, drho) + sizeof(double),
-                "add_into spans a and du, drho and kernel_density");
+                "the head spans a and du, the pair drho and kernel_density");
+  GasSums* run = nullptr;
+  GasSumsInRegisters held;
   for (std::size_t s = 0; s < b.count; ++s) {
     const v2d work_w = {b.work[s], b.w[s]};
-    if (GasSums* acc = receiver_i[s]) {
-      const double m = sides[b.j[s]].m;
-      const v4d head = {-(m * b.fx[s]), -(m * b.fy[s]), -(m * b.fz[s]), m * b.energy_i[s]};
-      add_into(*acc, offsetof(GasSums, a), head);
-      add_into(*acc, offsetof(GasSums, drho), v2d(m * work_w));
+    GasSums* const acc_i = receiver_i[s];
+    if (acc_i != run) {
+      if (run != nullptr) held.store(*run);
+      run = acc_i;
+      if (run != nullptr) held.load(*run);
     }
-    if (GasSums* acc = receiver_j[s]) {
-      const double m = sides[b.i[s]].m;
-      const v4d head = {m * b.fx[s], m * b.fy[s], m * b.fz[s], m * b.energy_j[s]};
-      add_into(*acc, offsetof(GasSums, a), head);
-      add_into(*acc, offsetof(GasSums, drho), v2d(m * work_w));
+    if (run != nullptr) held.add(b, s, sides[b.j[s]].m, true, work_w);
+    if (GasSums* const acc_j = receiver_j[s]) {
+      if (acc_j == run) {
+        held.add(b, s, sides[b.i[s]].m, false, work_w);
+      } else {
+        GasSumsInRegisters other;
+        other.load(*acc_j);
+        other.add(b, s, sides[b.i[s]].m, false, work_w);
+        other.store(*acc_j);
+      }
     }
   }
+  if (run != nullptr) held.store(*run);
 }
 
 void gas_scatter_sse2(const GasPairBatch& b, const GasBatchSide* sides, GasSums* const* ri, GasSums* const* rj) {

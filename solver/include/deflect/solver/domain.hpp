@@ -101,6 +101,7 @@ class Domain {
   // The halo plan of the last build_ghosts.
   std::vector<std::vector<std::uint32_t>> send_index_;  // per destination rank
   std::vector<std::vector<Vec3>> send_shift_;           // periodic image shift per sent particle
+  std::vector<std::vector<std::uint32_t>> picked_;      // build_ghosts' per-thread picks, kept between calls
   std::vector<int> recv_count_;                         // per source rank
   std::vector<char> halo_send_, halo_recv_;             // exchange()'s buffers, kept between calls (no zeroing per step)
   std::size_t ghost_sources_total_ = 0;

@@ -144,7 +144,10 @@ class FieldStore {
       auto& column = get<decltype(tag)>();
       // Into a scratch column that then swaps with this one: the next field of the same type
       // reuses the old storage, so a re-partition allocates (and page-faults) nothing once warm.
+      // The scratch is as large as the column was with its ghosts, so that the ghosts of the next
+      // build fit again without a new allocation.
       static thread_local std::vector<T> reordered;
+      if (reordered.capacity() < column.capacity()) reordered.reserve(column.capacity());
       reordered.resize(order.size());
       for (std::size_t k = 0; k < order.size(); ++k) reordered[k] = column[order[k]];
       column.swap(reordered);
