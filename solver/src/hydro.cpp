@@ -66,10 +66,26 @@ PairCounts sum_density(ParticleStore& store, const PairList& pairs, const Kernel
         pairs, n, sums, [&](pair::DensityPairBatch& b) { pair::evaluate_density_geometry(type, level, side, b); },
         [&](pair::DensityPairBatch& b) { pair::evaluate_density_batch(type, level, side, b); },
         [&](const pair::DensityPairBatch& b, DensitySum* const* receiver_i, DensitySum* const* receiver_j) {
+          // The sum of the run's first member is held in a register while consecutive slots share
+          // it (the list is ordered by its first member), as the batch scatters do: the same adds
+          // in the same order, without a store-to-load chain through memory per slot.
+          DensitySum* run = nullptr;
+          double held = 0.0;
           for (std::size_t s = 0; s < b.count; ++s) {
-            if (DensitySum* acc = receiver_i[s]) acc->rho += side[b.j[s]].m * b.w_i[s];
-            if (DensitySum* acc = receiver_j[s]) acc->rho += side[b.i[s]].m * b.w_j[s];
+            DensitySum* const acc_i = receiver_i[s];
+            if (acc_i != run) {
+              if (run != nullptr) run->rho = held;
+              run = acc_i;
+              if (run != nullptr) held = run->rho;
+            }
+            if (run != nullptr) held += side[b.j[s]].m * b.w_i[s];
+            if (DensitySum* const acc_j = receiver_j[s]) {
+              const double add = side[b.i[s]].m * b.w_j[s];
+              if (acc_j == run) held += add;
+              else acc_j->rho += add;
+            }
           }
+          if (run != nullptr) run->rho = held;
         });
   }
   with_kernel(kernel.type(), [&](auto W) {

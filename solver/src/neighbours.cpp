@@ -51,18 +51,25 @@ inline int clamp_cell(double coordinate, int lo, int hi) {
   return static_cast<int>(std::clamp(std::floor(coordinate), static_cast<double>(lo), static_cast<double>(hi)));
 }
 
-/// The threads' lists one after the other, in thread order.
-void concatenate(std::span<const PairList> parts, PairList& out) {
-  std::size_t total = 0;
-  for (const auto& part : parts) total += part.size();
-  out.first.resize(total);
-  out.second.resize(total);
-  std::size_t at = 0;
-  for (const auto& part : parts) {
-    std::copy(part.first.begin(), part.first.end(), out.first.begin() + static_cast<std::ptrdiff_t>(at));
-    std::copy(part.second.begin(), part.second.end(), out.second.begin() + static_cast<std::ptrdiff_t>(at));
-    at += part.size();
+/// The threads' lists one after the other, in thread order: thread t copies its own part to its
+/// place (a serial copy of the whole list was a pass of the master thread while the others
+/// waited). One list is swapped in, not copied; the old storage becomes that thread's buffer.
+void concatenate(std::span<PairList> parts, PairList& out) {
+  if (parts.size() == 1) {
+    out.first.swap(parts[0].first);
+    out.second.swap(parts[0].second);
+    return;
   }
+  std::vector<std::size_t> offset(parts.size() + 1, 0);
+  for (std::size_t t = 0; t < parts.size(); ++t) offset[t + 1] = offset[t] + parts[t].size();
+  out.first.resize(offset.back());
+  out.second.resize(offset.back());
+  parallel_region(static_cast<int>(parts.size()), [&](int t) {
+    const PairList& part = parts[static_cast<std::size_t>(t)];
+    const auto at = static_cast<std::ptrdiff_t>(offset[static_cast<std::size_t>(t)]);
+    std::copy(part.first.begin(), part.first.end(), out.first.begin() + at);
+    std::copy(part.second.begin(), part.second.end(), out.second.begin() + at);
+  });
 }
 
 }  // namespace
@@ -204,7 +211,7 @@ void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, st
     for (std::size_t i = block.begin; i < block.end; ++i)
       scan_particle(static_cast<std::uint32_t>(i), out, partners_[static_cast<std::size_t>(t)]);
   });
-  concatenate(per_thread_, pairs);
+  concatenate(std::span(per_thread_).first(static_cast<std::size_t>(threads)), pairs);
 }
 
 void CellPairSearch::scan_particle(std::uint32_t i, PairList& out, std::vector<std::uint32_t>& partners) const {

@@ -25,13 +25,13 @@ struct GasBatchSide {
 
 /// Up to `capacity` listed pairs of the gas force sweep (the fields as in SolidPairBatch).
 struct GasPairBatch : PairBatchSlots {
-  double rx[capacity], ry[capacity], rz[capacity];  // [m] r_ij = x_i - x_j
-  double r2[capacity];                              // [m^2]
-  double h_ij[capacity];                            // [m]
-  double fx[capacity], fy[capacity], fz[capacity];  // a_i -= m_j f, a_j += m_i f (GasPairTerms::force_per_mass2)
-  double energy_i[capacity], energy_j[capacity];    // du_i += m_j energy_i, du_j += m_i energy_j
-  double work[capacity];                            // v_ij . grad_i W_ij
-  double w[capacity];                               // W(r_ij, h_ij) [1/m^3]
+  double rx[slots], ry[slots], rz[slots];  // [m] r_ij = x_i - x_j
+  double r2[slots];                              // [m^2]
+  double h_ij[slots];                            // [m]
+  double fx[slots], fy[slots], fz[slots];  // a_i -= m_j f, a_j += m_i f (GasPairTerms::force_per_mass2)
+  double energy_i[slots], energy_j[slots];    // du_i += m_j energy_i, du_j += m_i energy_j
+  double work[slots];                            // v_ij . grad_i W_ij
+  double w[slots];                               // W(r_ij, h_ij) [1/m^3]
   void keep(std::size_t from, std::size_t to) {
     keep_slot(from, to);
     rx[to] = rx[from], ry[to] = ry[from], rz[to] = rz[from], r2[to] = r2[from], h_ij[to] = h_ij[from];
@@ -62,9 +62,9 @@ struct DensityBatchSide {
 /// Up to `capacity` listed pairs of the summed density. Its cut-off is r < extent max(h_i, h_j)
 /// (Cutoff::either): the geometry pass sets in_support = in_reach.
 struct DensityPairBatch : PairBatchSlots {
-  double r2[capacity];   // [m^2]
-  double w_i[capacity];  // W(r, h_i) where r < extent h_i, else 0 [1/m^3]
-  double w_j[capacity];  // W(r, h_j) where r < extent h_j, else 0
+  double r2[slots];   // [m^2]
+  double w_i[slots];  // W(r, h_i) where r < extent h_i, else 0 [1/m^3]
+  double w_j[slots];  // W(r, h_j) where r < extent h_j, else 0
   void keep(std::size_t from, std::size_t to) {
     keep_slot(from, to);
     r2[to] = r2[from];

@@ -43,15 +43,15 @@ struct BatchSide {
 /// the geometry and cut-off flags; the engine then keeps the slots inside the support (moving
 /// them to the front, in order) and evaluate_solid_batch fills the pair terms of those.
 struct SolidPairBatch : PairBatchSlots {
-  double rx[capacity], ry[capacity], rz[capacity];  // [m] r_ij = x_i - x_j
-  double r2[capacity];                              // [m^2]
-  double h_ij[capacity];                            // [m] (h_i + h_j) / 2
-  double vx[capacity], vy[capacity], vz[capacity];  // [m/s] v_ij = v_i - v_j
-  double gx[capacity], gy[capacity], gz[capacity];  // grad_i W(r_ij, h_ij) [1/m^4]
-  double fx[capacity], fy[capacity], fz[capacity];  // a_i += m_j f, a_j -= m_i f
-  double energy_i[capacity], energy_j[capacity];    // du_i -= m_j energy_i, du_j -= m_i energy_j
-  double work[capacity];                            // v_ij . grad_i W_ij (continuity)
-  double w[capacity];                               // W(r_ij, h_ij) [1/m^3]
+  double rx[slots], ry[slots], rz[slots];  // [m] r_ij = x_i - x_j
+  double r2[slots];                              // [m^2]
+  double h_ij[slots];                            // [m] (h_i + h_j) / 2
+  double vx[slots], vy[slots], vz[slots];  // [m/s] v_ij = v_i - v_j
+  double gx[slots], gy[slots], gz[slots];  // grad_i W(r_ij, h_ij) [1/m^4]
+  double fx[slots], fy[slots], fz[slots];  // a_i += m_j f, a_j -= m_i f
+  double energy_i[slots], energy_j[slots];    // du_i -= m_j energy_i, du_j -= m_i energy_j
+  double work[slots];                            // v_ij . grad_i W_ij (continuity)
+  double w[slots];                               // W(r_ij, h_ij) [1/m^3]
 
   /// Moves slot `from` to slot `to` (to <= from): the fields the terms are evaluated from.
   void keep(std::size_t from, std::size_t to) {
