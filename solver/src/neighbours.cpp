@@ -169,17 +169,24 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, std
       bins->fill.assign(start.begin(), start.end());
     }
   }
+  // The slots in index order (the stable sort), then each particle's copy into its own slot on
+  // the threads.
+  bin_slot_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     Level& grid = levels_[level_of_[i]];
+    bin_slot_[i] = (i < n_owned ? grid.owned : grid.ghosts).fill[cell_of_[i]]++;
+  }
+  parallel_for(n, [&](std::size_t i) {
+    Level& grid = levels_[level_of_[i]];
     Bins& bins = i < n_owned ? grid.owned : grid.ghosts;
-    const std::uint32_t slot = bins.fill[cell_of_[i]]++;
+    const std::uint32_t slot = bin_slot_[i];
     if (i < n_owned) slot_of_[i] = slot;
     bins.members[slot] = static_cast<std::uint32_t>(i);
     bins.x[slot] = x[i][0];
     bins.y[slot] = x[i][1];
     bins.z[slot] = x[i][2];
     bins.reach[slot] = kernel_extent * h[i];
-  }
+  });
 }
 
 std::array<int, 3> CellPairSearch::Level::coordinates(const Vec3& p) const {
@@ -392,9 +399,12 @@ std::size_t select_interacting_pairs(std::span<const Vec3> positions, std::span<
 
 void SkinReference::record(std::span<const Vec3> positions, std::span<const double> smoothing_lengths,
                            std::size_t n_owned) {
-  positions_.assign(positions.begin(), positions.begin() + static_cast<std::ptrdiff_t>(n_owned));
-  smoothing_lengths_.assign(smoothing_lengths.begin(),
-                            smoothing_lengths.begin() + static_cast<std::ptrdiff_t>(n_owned));
+  positions_.resize(n_owned);
+  smoothing_lengths_.resize(n_owned);
+  parallel_for(n_owned, [&](std::size_t k) {
+    positions_[k] = positions[k];
+    smoothing_lengths_[k] = smoothing_lengths[k];
+  });
 }
 
 // When is a list built with a skin still complete? (e = kernel extent, s = skin.)
@@ -417,13 +427,12 @@ bool SkinReference::exceeded(std::span<const Vec3> positions, std::span<const do
   if (n_owned != positions_.size()) return true;
   // A hair below the bound, so that round-off in the distances never decides a borderline pair.
   const double share = 0.5 * skin * kernel_extent * (1.0 - 1e-12);
-  for (std::size_t k = 0; k < n_owned; ++k) {
+  const auto broken = [&](std::size_t k) {
     const double growth = std::max(0.0, smoothing_lengths[k] - smoothing_lengths_[k]);
     const double budget = share * smoothing_lengths_[k] - kernel_extent * growth;
-    if (budget < 0.0) return true;
-    if ((positions[k] - positions_[k]).squaredNorm() > budget * budget) return true;
-  }
-  return false;
+    return budget < 0.0 || (positions[k] - positions_[k]).squaredNorm() > budget * budget;
+  };
+  return parallel_find_first(n_owned, broken) < n_owned;
 }
 
 }  // namespace deflect::solver

@@ -4,6 +4,7 @@
 #include "solid/solid.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 
@@ -33,7 +34,9 @@ void Simulation::apply_density_floor(std::vector<double>& density) const {
 
 void Simulation::group_by_material() {
   const auto& material = store_.get<field::MaterialId>();
-  material_members_.assign(materials_.size(), {});
+  // Cleared, not replaced: the groups keep their storage between calls (twice per step).
+  material_members_.resize(materials_.size());
+  for (auto& members : material_members_) members.clear();
   for (std::size_t i = 0; i < store_.n_owned(); ++i) {
     const auto id = material[i];
     if (id < 0 || static_cast<std::size_t>(id) >= materials_.size()) {
@@ -439,13 +442,25 @@ ConservedTotals Simulation::totals() const {
   const auto& m = store_.get<field::Mass>();
   const auto& v = store_.get<field::Velocity>();
   const auto& u = store_.get<field::SpecificEnergy>();
-  std::vector<double> local(6, 0.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    local[0] += m[i];
-    for (int a = 0; a < 3; ++a) local[1 + a] += m[i] * v[i][a];
-    local[4] += 0.5 * m[i] * v[i].squaredNorm();
-    local[5] += m[i] * u[i];
-  }
+  // Each thread sums its block in index order and the blocks are added in thread order: one
+  // thread gives the sequential sums exactly, more threads the same sums to round-off (this runs
+  // every step, for the energy check, and was a serial pass while the other threads waited).
+  const int threads = threads_for(n, 8192);
+  std::vector<std::array<double, 6>> partial(static_cast<std::size_t>(threads));
+  parallel_region(threads, [&](int t) {
+    const Block b = block_of(n, t, threads);
+    std::array<double, 6> sum{};
+    for (std::size_t i = b.begin; i < b.end; ++i) {
+      sum[0] += m[i];
+      for (int a = 0; a < 3; ++a) sum[1 + a] += m[i] * v[i][a];
+      sum[4] += 0.5 * m[i] * v[i].squaredNorm();
+      sum[5] += m[i] * u[i];
+    }
+    partial[static_cast<std::size_t>(t)] = sum;
+  });
+  std::vector<double> local(partial[0].begin(), partial[0].end());
+  for (std::size_t t = 1; t < partial.size(); ++t)
+    for (int c = 0; c < 6; ++c) local[c] += partial[t][c];
   const auto global = domain_.sum(local);
   ConservedTotals t;
   t.mass = global[0];

@@ -104,6 +104,7 @@ class CellPairSearch {
   std::vector<std::uint8_t> level_of_;
   std::vector<std::uint32_t> cell_of_;  // cell index within the particle's level
   std::vector<std::uint32_t> slot_of_;  // position in its level's cell-ordered owned bins (owned only)
+  std::vector<std::uint32_t> bin_slot_;  // bin()'s slot of every particle in its own bins (owned or ghost)
   std::vector<PairList> per_thread_;
   std::vector<std::vector<std::uint32_t>> partners_;  // per thread: one particle's candidates
 };
