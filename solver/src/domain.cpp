@@ -337,27 +337,41 @@ void Domain::migrate(ParticleStore& store, const std::vector<int>& destination) 
     recv_bytes[r] = static_cast<int>(recv_count[r] * record);
     total_recv += recv_bytes[r];
   }
-  std::vector<char> send_buffer(total_send), recv_buffer(total_recv);
-  std::vector<std::size_t> cursor(send_offset.begin(), send_offset.end());
-  for (std::size_t i = 0; i < n; ++i) {
-    char* out = send_buffer.data() + cursor[destination[i]];
+  // The halo's buffers, grown and never shrunk (a re-partition moves every particle's record: fresh
+  // buffers were zeroed and page-faulted in at each one). Each particle's record has a fixed place
+  // (its destination's offset plus its rank among the particles going there), so packing and
+  // unpacking run on the threads.
+  if (halo_send_.size() < total_send) halo_send_.resize(total_send);
+  if (halo_recv_.size() < total_recv) halo_recv_.resize(total_recv);
+  std::vector<std::size_t>& place = migrate_place_;
+  place.resize(n);
+  {
+    std::vector<std::size_t> cursor(send_offset.begin(), send_offset.end());
+    for (std::size_t i = 0; i < n; ++i) {
+      place[i] = cursor[destination[i]];
+      cursor[destination[i]] += record;
+    }
+  }
+  char* send_buffer = halo_send_.data();
+  parallel_for(n, [&](std::size_t i) {
+    char* out = send_buffer + place[i];
     for (const auto& c : copiers) {
       copy_field(out, static_cast<const char*>(c.column(store)) + i * c.bytes, c.bytes);
       out += c.bytes;
     }
-    cursor[destination[i]] += record;
-  }
-  MPI_Alltoallv(send_buffer.data(), send_bytes.data(), send_offset.data(), MPI_BYTE, recv_buffer.data(),
+  });
+  MPI_Alltoallv(halo_send_.data(), send_bytes.data(), send_offset.data(), MPI_BYTE, halo_recv_.data(),
                 recv_bytes.data(), recv_offset.data(), MPI_BYTE, comm_);
   const std::size_t n_new = total_recv / (record == 0 ? 1 : record);
   store.resize_owned(n_new);
-  const char* in = recv_buffer.data();
-  for (std::size_t i = 0; i < n_new; ++i) {
+  const char* recv_buffer = halo_recv_.data();
+  parallel_for(n_new, [&](std::size_t i) {
+    const char* in = recv_buffer + i * record;
     for (const auto& c : copiers) {
       copy_field(static_cast<char*>(c.column(store)) + i * c.bytes, in, c.bytes);
       in += c.bytes;
     }
-  }
+  });
 }
 
 void Domain::balance(ParticleStore& store, bool weight_by_time_bin) {

@@ -103,7 +103,8 @@ class Domain {
   std::vector<std::vector<Vec3>> send_shift_;           // periodic image shift per sent particle
   std::vector<std::vector<std::uint32_t>> picked_;      // build_ghosts' per-thread picks, kept between calls
   std::vector<int> recv_count_;                         // per source rank
-  std::vector<char> halo_send_, halo_recv_;             // exchange()'s buffers, kept between calls (no zeroing per step)
+  std::vector<char> halo_send_, halo_recv_;             // exchange()'s and migrate()'s buffers, kept between calls (no zeroing per step)
+  std::vector<std::size_t> migrate_place_;              // migrate(): each particle's record offset in the send buffer
   std::size_t ghost_sources_total_ = 0;
 };
 
