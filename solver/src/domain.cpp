@@ -33,7 +33,10 @@ inline void copy_field(void* to, const void* from, std::size_t bytes) {
 double squared_distance_to_box(const Vec3& x, const Vec3& lo, const Vec3& hi) {
   double d2 = 0.0;
   for (int a = 0; a < 3; ++a) {
-    const double d = std::max({lo[a] - x[a], 0.0, x[a] - hi[a]});
+    // max(lo - x, 0, x - hi) as selects, which compile without branches.
+    const double below = lo[a] - x[a], above = x[a] - hi[a];
+    const double outside = below > above ? below : above;
+    const double d = outside > 0.0 ? outside : 0.0;
     d2 += d * d;
   }
   return d2;
@@ -187,6 +190,23 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
     const Vec3 support_lo(b[6], b[7], b[8]), support_hi(b[9], b[10], b[11]);
     for (const auto& shift : shifts) {
       if (dest == rank_ && shift.isZero()) continue;
+      // Whole images that no particle can be picked for: the rank's own box, shifted, is beyond
+      // its largest reach from their box and outside their supports' box. Most of a periodic box's
+      // 26 images are, and each would be a pass over every particle. The margin (a millionth of
+      // the reach) covers the rounding of the shifted coordinates, so no pick is ever skipped.
+      if (n > 0) {
+        const Vec3 my_lo = Vec3(mine[0], mine[1], mine[2]) + shift, my_hi = Vec3(mine[3], mine[4], mine[5]) + shift;
+        double gap2 = 0.0;
+        bool meets_support = true;
+        for (int a = 0; a < 3; ++a) {
+          const double gap = std::max({lo[a] - my_hi[a], 0.0, my_lo[a] - hi[a]});
+          gap2 += gap * gap;
+          const double margin = 1e-6 * mine[12];
+          meets_support = meets_support && my_hi[a] >= support_lo[a] - margin && my_lo[a] <= support_hi[a] + margin;
+        }
+        const double reach_bound = mine[12] * (1.0 + 1e-6);
+        if (gap2 > reach_bound * reach_bound && !meets_support) continue;
+      }
       // Threads test contiguous blocks of particles; the blocks' picks are appended in block
       // order, so the plan (and the ghosts' order) is the one a single thread makes.
       const int threads = threads_for(n, 4096);
@@ -195,14 +215,20 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
       parallel_region(threads, [&](int t) {
         const Block block = block_of(n, t, threads);
         auto& mine = picked[static_cast<std::size_t>(t)];
-        mine.clear();
+        // Without branches: every particle is written to the next free place, which advances only
+        // for a pick (a few percent of the particles, at the rank's faces: a coin toss for the
+        // branch predictor, which made this loop a tenth of a Sedov step on 2 ranks).
+        mine.resize(block.end - block.begin);
+        std::size_t count = 0;
         for (std::size_t i = block.begin; i < block.end; ++i) {
           const Vec3 xi = x[i] + shift;
           const double reach = kernel_extent * h[i];
           const bool reaches_them = squared_distance_to_box(xi, lo, hi) < reach * reach;
           const bool inside_their_support = squared_distance_to_box(xi, support_lo, support_hi) == 0.0;
-          if (reaches_them || inside_their_support) mine.push_back(static_cast<std::uint32_t>(i));
+          mine[count] = static_cast<std::uint32_t>(i);
+          count += static_cast<std::size_t>(reaches_them | inside_their_support);
         }
+        mine.resize(count);
       });
       for (const auto& block : std::span(picked).first(static_cast<std::size_t>(threads))) {
         send_index_[dest].insert(send_index_[dest].end(), block.begin(), block.end());
