@@ -247,13 +247,19 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
 }
 
 std::vector<std::uint32_t> Domain::self_image_owners() const {
-  if (send_index_.empty() || send_index_[rank_].empty()) return {};
-  std::vector<std::uint32_t> owners(ghost_sources_total_, 0xffffffffu);
+  std::vector<std::uint32_t> owners;
+  self_image_owners(owners);
+  return owners;
+}
+
+void Domain::self_image_owners(std::vector<std::uint32_t>& owners) const {
+  owners.clear();
+  if (send_index_.empty() || send_index_[rank_].empty()) return;
+  owners.assign(ghost_sources_total_, 0xffffffffu);
   // Ghosts are stored by source rank in rank order; those from this rank follow the send list.
   std::size_t first = 0;
   for (int r = 0; r < rank_; ++r) first += static_cast<std::size_t>(recv_count_[r]);
   for (std::size_t k = 0; k < send_index_[rank_].size(); ++k) owners[first + k] = send_index_[rank_][k];
-  return owners;
 }
 
 void Domain::refresh_ghosts(ParticleStore& store) {

@@ -51,6 +51,18 @@ inline int clamp_cell(double coordinate, int lo, int hi) {
   return static_cast<int>(std::clamp(std::floor(coordinate), static_cast<double>(lo), static_cast<double>(hi)));
 }
 
+/// Whether the shift of periodic image `image` from its owner is lexicographically positive. The
+/// shift is a sum of box widths: its sign per axis is exact even though the image's position was
+/// rounded.
+bool shift_is_positive(std::span<const Vec3> x, std::uint32_t image, std::uint32_t owner) {
+  const Vec3 shift = x[image] - x[owner];
+  for (int a = 0; a < 3; ++a) {
+    if (shift[a] > 0.0) return true;
+    if (shift[a] < 0.0) return false;
+  }
+  return false;
+}
+
 /// The threads' lists one after the other, in thread order: thread t copies its own part to its
 /// place (a serial copy of the whole list was a pass of the master thread while the others
 /// waited). One list is swapped in, not copied; the old storage becomes that thread's buffer.
@@ -199,6 +211,16 @@ std::array<int, 3> CellPairSearch::Level::coordinates(const Vec3& p) const {
 
 void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
                           double kernel_extent, PairList& pairs) {
+  find(x, h, n_owned, kernel_extent, pairs, {});
+  pairs.image_owner.clear();
+}
+
+void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
+                          double kernel_extent, PairList& pairs, std::span<const std::uint32_t> image_owner) {
+  positions_ = x;
+  n_owned_ = n_owned;
+  image_owner_ = image_owner;
+  pairs.image_owner.assign(image_owner.begin(), image_owner.end());
   if (!simd_chosen_) {
     simd_ = pair::best_simd_level();
     simd_chosen_ = true;
@@ -314,7 +336,23 @@ void CellPairSearch::scan_particle(std::uint32_t i, PairList& out, std::vector<s
     ball_rows(coarse, coarse.ghosts, coarse.reach_max * (1.0 + 1e-9));
   }
   if (partners.size() < candidates + detail::kCollectSlack) partners.resize(2 * (candidates + detail::kCollectSlack));
-  const std::size_t found = collect_partners(simd_, probe, runs.data(), runs.size(), partners.data(), 0);
+  std::size_t found = collect_partners(simd_, probe, runs.data(), runs.size(), partners.data(), 0);
+  if (!image_owner_.empty()) {
+    // map_self_images' rule for a pair of i and a ghost that is an image of an owned particle:
+    // keep it when i is the smaller owner, or for i's own image when the shift is positive.
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < found; ++k) {
+      const std::uint32_t b = partners[k];
+      bool keep = true;
+      if (b >= n_owned_) {
+        const std::uint32_t owner = image_owner_[b - n_owned_];
+        if (owner != PairList::kNotAnImage) keep = i < owner || (i == owner && shift_is_positive(positions_, b, i));
+      }
+      partners[kept] = b;
+      kept += keep;
+    }
+    found = kept;
+  }
   out.first.insert(out.first.end(), found, i);
   out.second.insert(out.second.end(), partners.begin(), partners.begin() + static_cast<std::ptrdiff_t>(found));
 }
@@ -322,16 +360,7 @@ void CellPairSearch::scan_particle(std::uint32_t i, PairList& out, std::vector<s
 void map_self_images(PairList& pairs, std::span<const Vec3> x, std::size_t n_owned, std::vector<std::uint32_t> image_owner) {
   pairs.image_owner = std::move(image_owner);
   if (pairs.image_owner.empty()) return;
-  // The shift of an image relative to its owner is a sum of box widths: its sign per axis is
-  // exact even though the image's position was rounded.
-  auto shift_is_positive = [&](std::uint32_t image, std::uint32_t owner) {
-    const Vec3 shift = x[image] - x[owner];
-    for (int a = 0; a < 3; ++a) {
-      if (shift[a] > 0.0) return true;
-      if (shift[a] < 0.0) return false;
-    }
-    return false;
-  };
+  auto shift_is_positive = [&](std::uint32_t image, std::uint32_t owner) { return deflect::solver::shift_is_positive(x, image, owner); };
   std::size_t kept = 0;
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const std::uint32_t a = pairs.first[k], b = pairs.second[k];

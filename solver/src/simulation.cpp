@@ -114,9 +114,10 @@ void Simulation::record_pair_counts(const PairCounts& counts) {
 
 void Simulation::build_pairs() {
   domain_.build_ghosts(store_, pair_reach());
+  // The rank's own periodic images are mapped to their owners while the pairs are found.
+  domain_.self_image_owners(image_owners_);
   pair_search_.find(store_.get<field::Position>(), store_.get<field::SmoothingLength>(), store_.n_owned(),
-                    pair_reach(), listed_pairs_);
-  map_self_images(listed_pairs_, store_.get<field::Position>(), store_.n_owned(), domain_.self_image_owners());
+                    pair_reach(), listed_pairs_, image_owners_);
   pair_reference_.record(store_.get<field::Position>(), store_.get<field::SmoothingLength>(), store_.n_owned());
   pair_rebuild_requested_ = false;
   ++statistics_.pair_rebuilds;

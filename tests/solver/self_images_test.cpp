@@ -4,12 +4,14 @@
 // neighbours and on one so small that a particle meets its own images and those of the next box.
 #include "deflect/solver/eos.hpp"
 #include "deflect/solver/kernel.hpp"
+#include "deflect/solver/neighbours.hpp"
 #include "deflect/solver/simulation.hpp"
 
 #include <catch2/catch.hpp>
 
 #include <cmath>
 #include <iostream>
+#include <memory>
 #include <random>
 
 using namespace deflect::solver;
@@ -21,7 +23,8 @@ struct PeriodicCase {
   double h_in_dx;  // smoothing length in lattice spacings
 };
 
-void check_periodic_sums(const PeriodicCase& c) {
+// A jittered n^3 lattice in the unit box, every field the sweeps read set.
+ParticleStore periodic_lattice(const PeriodicCase& c) {
   const int n = c.n;
   const double dx = 1.0 / n;
   std::mt19937 rng(7);
@@ -41,17 +44,33 @@ void check_periodic_sums(const PeriodicCase& c) {
         store.get<field::SmoothingLength>()[id] = c.h_in_dx * dx;
         store.get<field::GlobalId>()[id] = static_cast<std::int64_t>(id);
       }
-  const ParticleStore initial = store;
-  BoundaryBox box;
-  box.periodic = {true, true, true};
-  box.upper = Vec3::Ones();
+  return store;
+}
+
+NumericsConfig periodic_numerics() {
   NumericsConfig numerics;
   numerics.density = DensityMode::summation;
   numerics.max_h_ratio = 1.0 + 1e-12;  // keep h as set: the reference uses it
+  return numerics;
+}
+
+std::unique_ptr<Simulation> periodic_simulation(ParticleStore store) {
+  BoundaryBox box;
+  box.periodic = {true, true, true};
+  box.upper = Vec3::Ones();
   std::vector<Material> materials;
   materials.push_back({"gas", std::make_unique<IdealGasEos>(5.0 / 3.0)});
-  Simulation simulation(MPI_COMM_SELF, box, numerics, std::move(materials), std::move(store));
-  simulation.initialise();
+  auto simulation = std::make_unique<Simulation>(MPI_COMM_SELF, box, periodic_numerics(), std::move(materials), std::move(store));
+  simulation->initialise();
+  return simulation;
+}
+
+void check_periodic_sums(const PeriodicCase& c) {
+  const double dx = 1.0 / c.n;
+  const ParticleStore initial = periodic_lattice(c);
+  const NumericsConfig numerics = periodic_numerics();
+  const auto owned_simulation = periodic_simulation(initial);
+  const Simulation& simulation = *owned_simulation;
 
   const Kernel kernel(numerics.kernel);
   const auto& s = simulation.particles();
@@ -86,7 +105,7 @@ void check_periodic_sums(const PeriodicCase& c) {
     scale += s.get<field::Mass>()[a] * s.get<field::Acceleration>()[a].norm();
   }
   const double links = static_cast<double>(simulation.statistics().owned_neighbour_links);
-  std::cout << n << "^3 particles, h = " << c.h_in_dx << " dx (support " << kernel.extent() * c.h_in_dx * dx
+  std::cout << c.n << "^3 particles, h = " << c.h_in_dx << " dx (support " << kernel.extent() * c.h_in_dx * dx
             << " of the box): " << s.n_ghost() << " image ghosts, density against the brute-force periodic sum "
             << worst_rho << ", |sum m a| / sum m|a| " << momentum_rate.norm() / scale << ", neighbour links "
             << links << " (reference " << reference_pairs << ")\n";
@@ -101,4 +120,29 @@ TEST_CASE("periodic self-images: each pair once, sums to both owners, as a brute
           "[neighbours][periodic]") {
   check_periodic_sums({8, 1.3});   // images are the boundary layers
   check_periodic_sums({3, 1.6});   // support 1.07 box widths: own images, two images of a neighbour
+}
+
+TEST_CASE("self-images mapped while the pairs are found: map_self_images' list, entry by entry",
+          "[neighbours][periodic]") {
+  for (const PeriodicCase c : {PeriodicCase{8, 1.3}, PeriodicCase{3, 1.6}}) {
+    const auto simulation = periodic_simulation(periodic_lattice(c));
+    const auto& s = simulation->particles();
+    const auto& x = s.get<field::Position>();
+    const auto& h = s.get<field::SmoothingLength>();
+    const std::vector<std::uint32_t> owners = simulation->domain().self_image_owners();
+    REQUIRE(!owners.empty());
+    const double extent = Kernel(simulation->numerics().kernel).extent() * (1.0 + simulation->numerics().neighbour_skin);
+    CellPairSearch search;
+    PairList during, afterwards;
+    search.find(x, h, s.n_owned(), extent, afterwards);
+    const std::size_t unmapped = afterwards.size();
+    map_self_images(afterwards, x, s.n_owned(), owners);
+    search.find(x, h, s.n_owned(), extent, during, owners);
+    std::cout << c.n << "^3, h = " << c.h_in_dx << " dx: " << unmapped << " pairs found, " << unmapped - afterwards.size()
+              << " mirror twins dropped; mapped during the search " << during.size() << "\n";
+    CHECK(afterwards.size() < unmapped);
+    CHECK(during.first == afterwards.first);
+    CHECK(during.second == afterwards.second);
+    CHECK(during.image_owner == afterwards.image_owner);
+  }
 }

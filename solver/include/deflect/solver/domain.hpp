@@ -75,6 +75,8 @@ class Domain {
   /// Per ghost of the last build_ghosts: the owned index it is a periodic image of on this rank,
   /// or 0xffffffff (a copy from another rank). Empty if the rank holds no images of its own.
   std::vector<std::uint32_t> self_image_owners() const;
+  /// The same into `owners`, whose storage is reused (empty: no images).
+  void self_image_owners(std::vector<std::uint32_t>& owners) const;
 
  private:
   struct FieldCopier {

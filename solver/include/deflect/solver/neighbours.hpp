@@ -57,6 +57,12 @@ class CellPairSearch {
   /// Every pair with r_ij < kernel_extent * max(h_i, h_j), each once, no ghost-ghost pair.
   void find(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
             double kernel_extent, PairList& pairs);
+  /// The same list with the rank's own periodic images mapped as map_self_images maps them (the
+  /// mirror twins dropped while each particle's partners are found, on the threads, instead of in
+  /// a pass over the whole list afterwards) and pairs.image_owner set to `image_owner` (per ghost;
+  /// empty: no images). Entry by entry the list map_self_images leaves.
+  void find(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
+            double kernel_extent, PairList& pairs, std::span<const std::uint32_t> image_owner);
   /// Number of levels of the last find (for tests and statistics).
   std::size_t levels() const { return levels_.size(); }
 
@@ -107,6 +113,10 @@ class CellPairSearch {
   std::vector<std::uint32_t> bin_slot_;  // bin()'s slot of every particle in its own bins (owned or ghost)
   std::vector<PairList> per_thread_;
   std::vector<std::vector<std::uint32_t>> partners_;  // per thread: one particle's candidates
+  // The find in progress: positions, owned count and the self-images' owners (empty: none).
+  std::span<const Vec3> positions_;
+  std::size_t n_owned_ = 0;
+  std::span<const std::uint32_t> image_owner_;
 };
 
 /// One-shot CellPairSearch. `n_owned` separates owned particles from ghosts; `kernel_extent` is

@@ -151,6 +151,7 @@ class Simulation {
   std::vector<double> matrix_density_;  // scratch of the EOS stage: alpha rho of porous particles
   ParticleStore store_;
   CellPairSearch pair_search_;  // keeps its bins and buffers between rebuilds
+  std::vector<std::uint32_t> image_owners_;  // per ghost, the owned particle it is an image of (kept between rebuilds)
   PairList listed_pairs_;  // skin-enlarged, kept between rebuilds; the sweeps skip pairs beyond the support
   SkinReference pair_reference_;     // positions and h the pair list was built from
   bool pair_rebuild_requested_ = true;
