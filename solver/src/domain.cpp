@@ -175,8 +175,8 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
   }
 
   // The plan's vectors keep their storage between rebuilds: freed and grown again, each rebuild
-  // would return its megabytes to the system and page-fault them back in (the shock tube's 4
-  // ghosts per owned particle made that ~7 % of a run).
+  // would return its megabytes to the system and page-fault them back in (the shock tube has 4
+  // ghosts per owned particle).
   send_index_.resize(size_);
   send_shift_.resize(size_);
   for (int r = 0; r < size_; ++r) {

@@ -9,12 +9,15 @@ namespace deflect::solver::pair {
 
 // Every slot array starts on a cache line (the struct is 64-byte aligned and each array's size a
 // multiple of 64 bytes), so that the lanes' vector loads and stores never straddle two lines. A
-// batch lives on a thread's stack, whose alignment otherwise moves with the code around it.
+// batch lives on a thread's stack, whose alignment otherwise moves with the code around it (the
+// same kernels' time moved by a few percent from one build to the next). Measured together with
+// the padding below: impact3d 1.2 % faster on one core.
 struct alignas(64) PairBatchSlots {
   static constexpr std::size_t capacity = 128;
   // Each array holds a cache line more than the capacity, so that consecutive arrays are not a
   // multiple of 1 kB apart: a lane's load from one array and the store to another at the same slot
-  // would otherwise be 4 kB apart, which the processor takes for a possible dependence (4K aliasing).
+  // would otherwise be 4 kB apart, which a processor may take for a dependence (4K aliasing; the
+  // reason, not measured apart from the alignment above).
   static constexpr std::size_t slots = capacity + 8;
   std::size_t count = 0;
   // The slots' members as listed (the engine points these at a slice of the pair list, or at i
