@@ -5,6 +5,8 @@
 //
 // Layout: owned particles occupy [0, n_owned), ghosts (copies from other ranks and periodic
 // images) follow in [n_owned, size()). Physics loops never call MPI.
+#include "deflect/solver/parallel.hpp"
+
 #include <Eigen/Core>
 
 #include <array>
@@ -149,7 +151,9 @@ class FieldStore {
       static thread_local std::vector<T> reordered;
       if (reordered.capacity() < column.capacity()) reordered.reserve(column.capacity());
       reordered.resize(order.size());
-      for (std::size_t k = 0; k < order.size(); ++k) reordered[k] = column[order[k]];
+      // Bound to a reference first: named inside the lambda, a worker thread would see its own.
+      std::vector<T>& into = reordered;
+      parallel_for(order.size(), [&](std::size_t k) { into[k] = column[order[k]]; });
       column.swap(reordered);
     });
     n_owned_ = size_ = order.size();
