@@ -25,7 +25,7 @@ namespace {
 // A jittered n^3 lattice, h varying by +-30 % (so that max(h_i, h_j) and h_ij differ), random
 // velocities (approaching and receding pairs), densities, pressures and sound speeds. The last
 // quarter of the particles are ghosts.
-ParticleStore disordered_gas(int n, std::uint64_t seed) {
+ParticleStore disordered_gas(int n, std::uint64_t seed, double h_scale = 1.0) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const double dx = 0.1;  // [m]
@@ -40,7 +40,7 @@ ParticleStore disordered_gas(int n, std::uint64_t seed) {
     store.get<field::Velocity>()[id] = 3.0 * Vec3(unit(rng) - 0.5, unit(rng) - 0.5, unit(rng) - 0.5);
     store.get<field::Density>()[id] = 1.2 * (1.0 + 0.3 * (unit(rng) - 0.5));
     store.get<field::Mass>()[id] = 1.2 * dx * dx * dx * (0.8 + 0.4 * unit(rng));
-    store.get<field::SmoothingLength>()[id] = 1.3 * dx * (0.7 + 0.6 * unit(rng));
+    store.get<field::SmoothingLength>()[id] = h_scale * 1.3 * dx * (0.7 + 0.6 * unit(rng));
     store.get<field::Pressure>()[id] = 1e5 * (0.5 + unit(rng));
     store.get<field::SoundSpeed>()[id] = 340.0 * (0.5 + unit(rng));
     store.get<field::SpecificEnergy>()[id] = 2e5 * (0.5 + unit(rng));
@@ -138,13 +138,19 @@ TEST_CASE("batched gas pair terms equal pair::gas_pair and the density gathers b
 
 TEST_CASE("batched gas sweeps equal the scalar sweeps bit for bit (ghosts, self-images, active sets, exchange)",
           "[pairs][simd][hydro][conservation]") {
+  // h_scale 0.7: a few dozen pairs per particle, batches of several particles' runs; 1.6: more
+  // than kRunBatch, batches cut at the runs' ends (PairBatchSlots::one_first) when all are active.
+  bool saw_runs = false, saw_mixed = false;
+  for (double h_scale : {0.7, 1.6})
   for (bool images : {false, true}) {
     for (bool some_active : {false, true}) {
-      ParticleStore batched = disordered_gas(8, 11);
-      ParticleStore scalar = disordered_gas(8, 11);
+      ParticleStore batched = disordered_gas(8, 11, h_scale);
+      ParticleStore scalar = disordered_gas(8, 11, h_scale);
       const std::size_t n = batched.n_owned();
       PairList pairs;
       find_pairs(batched.get<field::Position>(), batched.get<field::SmoothingLength>(), n, 2.0 * 1.2, pairs);
+      const bool by_run = pairs.size() >= kRunBatch * n;
+      (by_run ? saw_runs : saw_mixed) = true;
       if (images) {
         // Every other ghost stands for an image of an owned particle: its sums go to that owner.
         pairs.image_owner.assign(batched.size() - n, PairList::kNotAnImage);
@@ -192,7 +198,8 @@ TEST_CASE("batched gas sweeps equal the scalar sweeps bit for bit (ghosts, self-
         for (int a = 0; a < 3; ++a) same = same && same_bits(exchange_b.force[k][a], exchange_s.force[k][a]);
         exchange_differing += !same;
       }
-      std::cout << "batched vs scalar gas sweeps (" << (images ? "self-images" : "no images") << ", "
+      std::cout << "batched vs scalar gas sweeps (h x " << h_scale << ", " << pairs.size() / n << " listed pairs per particle, "
+                << (images ? "self-images" : "no images") << ", "
                 << (some_active ? "1/4" : "all") << " active): " << checked << " particles, " << differing << " differ; "
                 << visited << " exchange records, " << exchange_differing << " differ\n";
       CHECK(checked > 80);
@@ -201,4 +208,6 @@ TEST_CASE("batched gas sweeps equal the scalar sweeps bit for bit (ghosts, self-
       CHECK(exchange_differing == 0);
     }
   }
+  CHECK(saw_runs);
+  CHECK(saw_mixed);
 }

@@ -15,14 +15,16 @@ namespace deflect::solver::pair::lanes {
 /// r2 = (rx^2 + ry^2) + rz^2 as Eigen's squaredNorm forms it, h_ij, and the flags
 /// r < extent max(h_i, h_j) and r < extent h_ij, for the slots' members as listed (listed_i, listed_j).
 /// Side has x, y, z, h; Batch the slot arrays.
-template <class W, class Side, class Batch>
-[[gnu::always_inline]] inline void geometry(const Side* __restrict sides, Batch& __restrict b) {
+/// With OneFirst, every slot's first member is slot 0's (Batch::one_first): its side is read once.
+template <class W, bool OneFirst, class Side, class Batch>
+[[gnu::always_inline]] inline void geometry_of(const Side* __restrict sides, Batch& __restrict b) {
   constexpr double extent = W::extent;
   constexpr double extent2 = extent * extent;
   const std::size_t count = b.count;
+  const Side* first = OneFirst ? &sides[b.listed_i[0]] : nullptr;
 #pragma omp simd
   for (std::size_t s = 0; s < count; ++s) {
-    const Side& p = sides[b.listed_i[s]];
+    const Side& p = OneFirst ? *first : sides[b.listed_i[s]];
     const Side& q = sides[b.listed_j[s]];
     const double rx = p.x - q.x, ry = p.y - q.y, rz = p.z - q.z;
     const double r2 = rx * rx + ry * ry + rz * rz;
@@ -36,6 +38,15 @@ template <class W, class Side, class Batch>
     b.rz[s] = rz;
     b.r2[s] = r2;
     b.h_ij[s] = h_ij;
+  }
+}
+
+template <class W, class Side, class Batch>
+[[gnu::always_inline]] inline void geometry(const Side* __restrict sides, Batch& __restrict b) {
+  if (b.one_first) {
+    geometry_of<W, true>(sides, b);
+  } else {
+    geometry_of<W, false>(sides, b);
   }
 }
 

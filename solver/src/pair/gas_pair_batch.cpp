@@ -17,13 +17,15 @@ namespace {
 using lanes::v2d;
 using lanes::v4d;
 
-template <class W>
-[[gnu::always_inline]] inline void gas_terms_lanes(const GasBatchSide* __restrict sides,
-                                                   const ViscosityParameters& viscosity, GasPairBatch& __restrict b) {
+// OneFirst: every slot's first member is slot 0's (PairBatchSlots::one_first), read once.
+template <class W, bool OneFirst>
+[[gnu::always_inline]] inline void gas_terms_of(const GasBatchSide* __restrict sides,
+                                                const ViscosityParameters& viscosity, GasPairBatch& __restrict b) {
   const std::size_t count = b.count;
+  const GasBatchSide* first = OneFirst ? &sides[b.i[0]] : nullptr;
 #pragma omp simd
   for (std::size_t s = 0; s < count; ++s) {
-    const GasBatchSide& p = sides[b.i[s]];
+    const GasBatchSide& p = OneFirst ? *first : sides[b.i[s]];
     const GasBatchSide& q = sides[b.j[s]];
     const double rx = b.rx[s], ry = b.ry[s], rz = b.rz[s], r2 = b.r2[s], h_ij = b.h_ij[s];
     const double r = std::sqrt(r2);
@@ -46,13 +48,24 @@ template <class W>
 }
 
 template <class W>
-[[gnu::always_inline]] inline void density_geometry_lanes(const DensityBatchSide* __restrict sides,
-                                                          DensityPairBatch& __restrict b) {
+[[gnu::always_inline]] inline void gas_terms_lanes(const GasBatchSide* __restrict sides,
+                                                   const ViscosityParameters& viscosity, GasPairBatch& __restrict b) {
+  if (b.one_first) {
+    gas_terms_of<W, true>(sides, viscosity, b);
+  } else {
+    gas_terms_of<W, false>(sides, viscosity, b);
+  }
+}
+
+template <class W, bool OneFirst>
+[[gnu::always_inline]] inline void density_geometry_of(const DensityBatchSide* __restrict sides,
+                                                       DensityPairBatch& __restrict b) {
   constexpr double extent = W::extent;
   const std::size_t count = b.count;
+  const DensityBatchSide* first = OneFirst ? &sides[b.listed_i[0]] : nullptr;
 #pragma omp simd
   for (std::size_t s = 0; s < count; ++s) {
-    const DensityBatchSide& p = sides[b.listed_i[s]];
+    const DensityBatchSide& p = OneFirst ? *first : sides[b.listed_i[s]];
     const DensityBatchSide& q = sides[b.listed_j[s]];
     const double rx = p.x - q.x, ry = p.y - q.y, rz = p.z - q.z;
     const double r2 = rx * rx + ry * ry + rz * rz;
@@ -66,13 +79,24 @@ template <class W>
 }
 
 template <class W>
-[[gnu::always_inline]] inline void density_terms_lanes(const DensityBatchSide* __restrict sides,
-                                                       DensityPairBatch& __restrict b) {
+[[gnu::always_inline]] inline void density_geometry_lanes(const DensityBatchSide* __restrict sides,
+                                                          DensityPairBatch& __restrict b) {
+  if (b.one_first) {
+    density_geometry_of<W, true>(sides, b);
+  } else {
+    density_geometry_of<W, false>(sides, b);
+  }
+}
+
+template <class W, bool OneFirst>
+[[gnu::always_inline]] inline void density_terms_of(const DensityBatchSide* __restrict sides,
+                                                    DensityPairBatch& __restrict b) {
   constexpr double extent = W::extent;
   const std::size_t count = b.count;
+  const DensityBatchSide* first = OneFirst ? &sides[b.i[0]] : nullptr;
 #pragma omp simd
   for (std::size_t s = 0; s < count; ++s) {
-    const DensityBatchSide& p = sides[b.i[s]];
+    const DensityBatchSide& p = OneFirst ? *first : sides[b.i[s]];
     const DensityBatchSide& q = sides[b.j[s]];
     const double r = std::sqrt(b.r2[s]);
     // sum_density adds m_j W(r, h_i) only where r < extent h_i; elsewhere this adds m_j * 0, which
@@ -80,6 +104,16 @@ template <class W>
     const double w_i = W::value(r, p.h), w_j = W::value(r, q.h);
     b.w_i[s] = r < extent * p.h ? w_i : 0.0;
     b.w_j[s] = r < extent * q.h ? w_j : 0.0;
+  }
+}
+
+template <class W>
+[[gnu::always_inline]] inline void density_terms_lanes(const DensityBatchSide* __restrict sides,
+                                                       DensityPairBatch& __restrict b) {
+  if (b.one_first) {
+    density_terms_of<W, true>(sides, b);
+  } else {
+    density_terms_of<W, false>(sides, b);
   }
 }
 

@@ -199,6 +199,10 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
 /// terms(batch) evaluates only those; then scatter(batch, receiver_i, receiver_j) adds them slot
 /// after slot (receiver_x[s]: the slot's member's accumulator, or nullptr). The sums are formed in
 /// list order, exactly as for_each_pair forms them.
+/// Listed pairs per owned particle from which for_each_pair_batched cuts its batches at the ends
+/// of the particles' runs (PairBatchSlots::one_first).
+inline constexpr std::size_t kRunBatch = 64;
+
 template <class Batch, class Acc, class GeometryFn, class TermsFn, class ScatterFn>
 PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, PairAccumulators<Acc>& acc,
                                  GeometryFn&& geometry, TermsFn&& terms, ScatterFn&& scatter, ActiveParticles active = {}) {
@@ -244,15 +248,28 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
       batch.count = 0;
     };
     if (active.all()) {
-      // Every listed pair: the batch is a plain slice of the list.
-      for (std::size_t k0 = block.begin; k0 < block.end; k0 += Batch::capacity) {
-        const std::size_t count = std::min(Batch::capacity, block.end - k0);
+      // Every listed pair: the batch is a plain slice of the list. Where a particle's run of pairs
+      // is long (many neighbours: the list averages kRunBatch pairs or more per owned particle) the
+      // slices end with the runs, so that all slots of a batch share their first member; the pairs
+      // and their order are the same, so are the sums.
+      const bool by_run = pairs.size() >= kRunBatch * n_owned;
+      for (std::size_t k0 = block.begin; k0 < block.end;) {
+        std::size_t end = std::min(k0 + Batch::capacity, block.end);
+        if (by_run) {
+          std::size_t run_end = k0 + 1;
+          while (run_end < end && first[run_end] == first[k0]) ++run_end;
+          end = run_end;
+        }
+        const std::size_t count = end - k0;
         batch.listed_i = first + k0;
         batch.listed_j = second + k0;
         for (std::size_t s = 0; s < count; ++s) batch.k[s] = k0 + s;
         batch.count = count;
+        batch.one_first = by_run;
         flush();
+        k0 = end;
       }
+      batch.one_first = false;
       return;
     }
     batch.listed_i = batch.i;  // the engine gathers the slots with an active member

@@ -20,6 +20,9 @@ struct alignas(64) PairBatchSlots {
   // reason, not measured apart from the alignment above).
   static constexpr std::size_t slots = capacity + 8;
   std::size_t count = 0;
+  // Every slot has the same first member (the engine cuts batches at the ends of the list's runs
+  // when they are long): the lanes then read that member's side once instead of gathering it.
+  bool one_first = false;
   // The slots' members as listed (the engine points these at a slice of the pair list, or at i
   // and j), and after keep() the members of the slots kept.
   const std::uint32_t* listed_i = i;
