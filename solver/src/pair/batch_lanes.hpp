@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstring>
+#include <type_traits>
 
 namespace deflect::solver::pair::lanes {
 
@@ -41,13 +42,20 @@ template <class W, bool OneFirst, class Side, class Batch>
   }
 }
 
+/// fn(std::true_type{}) where every slot of `b` shares its first member (b.one_first), else
+/// fn(std::false_type{}): the lane loops take it as their OneFirst parameter.
+template <class Batch, class Fn>
+[[gnu::always_inline]] inline void with_one_first(const Batch& b, Fn&& fn) {
+  if (b.one_first) {
+    fn(std::true_type{});
+  } else {
+    fn(std::false_type{});
+  }
+}
+
 template <class W, class Side, class Batch>
 [[gnu::always_inline]] inline void geometry(const Side* __restrict sides, Batch& __restrict b) {
-  if (b.one_first) {
-    geometry_of<W, true>(sides, b);
-  } else {
-    geometry_of<W, false>(sides, b);
-  }
+  with_one_first(b, [&](auto one) __attribute__((always_inline)) { geometry_of<W, decltype(one)::value>(sides, b); });
 }
 
 // One function per instruction set around the same always-inline lane loop (Pass::run<W>); GCC

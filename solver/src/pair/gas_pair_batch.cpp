@@ -50,11 +50,7 @@ template <class W, bool OneFirst>
 template <class W>
 [[gnu::always_inline]] inline void gas_terms_lanes(const GasBatchSide* __restrict sides,
                                                    const ViscosityParameters& viscosity, GasPairBatch& __restrict b) {
-  if (b.one_first) {
-    gas_terms_of<W, true>(sides, viscosity, b);
-  } else {
-    gas_terms_of<W, false>(sides, viscosity, b);
-  }
+  lanes::with_one_first(b, [&](auto one) __attribute__((always_inline)) { gas_terms_of<W, decltype(one)::value>(sides, viscosity, b); });
 }
 
 template <class W, bool OneFirst>
@@ -81,11 +77,7 @@ template <class W, bool OneFirst>
 template <class W>
 [[gnu::always_inline]] inline void density_geometry_lanes(const DensityBatchSide* __restrict sides,
                                                           DensityPairBatch& __restrict b) {
-  if (b.one_first) {
-    density_geometry_of<W, true>(sides, b);
-  } else {
-    density_geometry_of<W, false>(sides, b);
-  }
+  lanes::with_one_first(b, [&](auto one) __attribute__((always_inline)) { density_geometry_of<W, decltype(one)::value>(sides, b); });
 }
 
 template <class W, bool OneFirst>
@@ -110,11 +102,7 @@ template <class W, bool OneFirst>
 template <class W>
 [[gnu::always_inline]] inline void density_terms_lanes(const DensityBatchSide* __restrict sides,
                                                        DensityPairBatch& __restrict b) {
-  if (b.one_first) {
-    density_terms_of<W, true>(sides, b);
-  } else {
-    density_terms_of<W, false>(sides, b);
-  }
+  lanes::with_one_first(b, [&](auto one) __attribute__((always_inline)) { density_terms_of<W, decltype(one)::value>(sides, b); });
 }
 
 // a -= m f, du += m e (as a + (-(m f)), which rounds as a - m f); drho += m work, kernel density += m W.
