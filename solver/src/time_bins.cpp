@@ -204,9 +204,12 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
   for (int k = 0; k <= max_bins; ++k) step_of_bin[static_cast<std::size_t>(k)] = std::ldexp(base_dt_, -k);
   for (std::size_t k = 0; k < listed_pairs_.size(); ++k) {
     const std::uint32_t i = listed_pairs_.first[k], j = listed_pairs_.second[k];
-    const std::uint32_t ri = listed_pairs_.receiver(i, n), rj = listed_pairs_.receiver(j, n);
     const int bin_i = bin[i], bin_j = bin[j];
-    // Most pairs are within the limit already, whatever their distance: decided without geometry.
+    // Most pairs are within the limit already, whatever their distance: decided without geometry,
+    // and first from the two bins alone (|bin_i - bin_j| <= limit: neither member can be too coarse,
+    // since each compares the other's bin with at least its own), before the receivers are looked up.
+    if (bin_j - bin_i <= limit && bin_i - bin_j <= limit) continue;
+    const std::uint32_t ri = listed_pairs_.receiver(i, n), rj = listed_pairs_.receiver(j, n);
     const bool i_too_coarse = ri < n && bin_j - limit > std::max(bin_i, demanded[ri]);
     const bool j_too_coarse = rj < n && bin_i - limit > std::max(bin_j, demanded[rj]);
     if (!i_too_coarse && !j_too_coarse) continue;
