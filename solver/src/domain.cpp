@@ -196,12 +196,12 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
       // the reach) covers the rounding of the shifted coordinates, so no pick is ever skipped.
       if (n > 0) {
         const Vec3 my_lo = Vec3(mine[0], mine[1], mine[2]) + shift, my_hi = Vec3(mine[3], mine[4], mine[5]) + shift;
+        const double margin = 1e-6 * mine[12];
         double gap2 = 0.0;
         bool meets_support = true;
         for (int a = 0; a < 3; ++a) {
           const double gap = std::max({lo[a] - my_hi[a], 0.0, my_lo[a] - hi[a]});
           gap2 += gap * gap;
-          const double margin = 1e-6 * mine[12];
           meets_support = meets_support && my_hi[a] >= support_lo[a] - margin && my_lo[a] <= support_hi[a] + margin;
         }
         const double reach_bound = mine[12] * (1.0 + 1e-6);

@@ -19,6 +19,12 @@ struct DensitySum {
   double rho = 0.0;
   void merge(const DensitySum& o) { rho += o.rho; }
 };
+// A DensitySum held in a register by the batched scatter.
+struct HeldDensity {
+  double rho = 0.0;
+  void load(const DensitySum& acc) { rho = acc.rho; }
+  void store(DensitySum& acc) const { acc.rho = rho; }
+};
 
 struct GradientSum {
   Eigen::Matrix3d gradient = Eigen::Matrix3d::Zero();
@@ -66,26 +72,11 @@ PairCounts sum_density(ParticleStore& store, const PairList& pairs, const Kernel
         pairs, n, sums, [&](pair::DensityPairBatch& b) { pair::evaluate_density_geometry(type, level, side, b); },
         [&](pair::DensityPairBatch& b) { pair::evaluate_density_batch(type, level, side, b); },
         [&](const pair::DensityPairBatch& b, DensitySum* const* receiver_i, DensitySum* const* receiver_j) {
-          // The sum of the run's first member is held in a register while consecutive slots share
-          // it (the list is ordered by its first member), as the batch scatters do: the same adds
-          // in the same order, without a store-to-load chain through memory per slot.
-          DensitySum* run = nullptr;
-          double held = 0.0;
-          for (std::size_t s = 0; s < b.count; ++s) {
-            DensitySum* const acc_i = receiver_i[s];
-            if (acc_i != run) {
-              if (run != nullptr) run->rho = held;
-              run = acc_i;
-              if (run != nullptr) held = run->rho;
-            }
-            if (run != nullptr) held += side[b.j[s]].m * b.w_i[s];
-            if (DensitySum* const acc_j = receiver_j[s]) {
-              const double add = side[b.i[s]].m * b.w_j[s];
-              if (acc_j == run) held += add;
-              else acc_j->rho += add;
-            }
-          }
-          if (run != nullptr) run->rho = held;
+          // The run's first member's sum held in a register (pair::scatter_in_runs).
+          pair::scatter_in_runs<HeldDensity>(
+              b.count, receiver_i, receiver_j, [&](HeldDensity& sum, std::size_t s, bool first_member) __attribute__((always_inline)) {
+                sum.rho += first_member ? side[b.j[s]].m * b.w_i[s] : side[b.i[s]].m * b.w_j[s];
+              });
         });
   }
   with_kernel(kernel.type(), [&](auto W) {

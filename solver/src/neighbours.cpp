@@ -212,14 +212,11 @@ std::array<int, 3> CellPairSearch::Level::coordinates(const Vec3& p) const {
 void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
                           double kernel_extent, PairList& pairs) {
   find(x, h, n_owned, kernel_extent, pairs, {});
-  pairs.image_owner.clear();
 }
 
 void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
                           double kernel_extent, PairList& pairs, std::span<const std::uint32_t> image_owner) {
-  positions_ = x;
-  n_owned_ = n_owned;
-  image_owner_ = image_owner;
+  const Scan scan{x, n_owned, image_owner};
   pairs.image_owner.assign(image_owner.begin(), image_owner.end());
   if (!simd_chosen_) {
     simd_ = pair::best_simd_level();
@@ -238,12 +235,13 @@ void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, st
     out.second.clear();
     const Block block = block_of(n_owned, t, threads);
     for (std::size_t i = block.begin; i < block.end; ++i)
-      scan_particle(static_cast<std::uint32_t>(i), out, partners_[static_cast<std::size_t>(t)]);
+      scan_particle(static_cast<std::uint32_t>(i), scan, out, partners_[static_cast<std::size_t>(t)]);
   });
   concatenate(std::span(per_thread_).first(static_cast<std::size_t>(threads)), pairs);
 }
 
-void CellPairSearch::scan_particle(std::uint32_t i, PairList& out, std::vector<std::uint32_t>& partners) const {
+void CellPairSearch::scan_particle(std::uint32_t i, const Scan& scan, PairList& out,
+                                   std::vector<std::uint32_t>& partners) const {
   const int level = level_of_[i];
   const Level& grid = levels_[static_cast<std::size_t>(level)];
   const std::uint32_t a = slot_of_[i];
@@ -337,16 +335,16 @@ void CellPairSearch::scan_particle(std::uint32_t i, PairList& out, std::vector<s
   }
   if (partners.size() < candidates + detail::kCollectSlack) partners.resize(2 * (candidates + detail::kCollectSlack));
   std::size_t found = collect_partners(simd_, probe, runs.data(), runs.size(), partners.data(), 0);
-  if (!image_owner_.empty()) {
+  if (!scan.image_owner.empty()) {
     // map_self_images' rule for a pair of i and a ghost that is an image of an owned particle:
     // keep it when i is the smaller owner, or for i's own image when the shift is positive.
     std::size_t kept = 0;
     for (std::size_t k = 0; k < found; ++k) {
       const std::uint32_t b = partners[k];
       bool keep = true;
-      if (b >= n_owned_) {
-        const std::uint32_t owner = image_owner_[b - n_owned_];
-        if (owner != PairList::kNotAnImage) keep = i < owner || (i == owner && shift_is_positive(positions_, b, i));
+      if (b >= scan.n_owned) {
+        const std::uint32_t owner = scan.image_owner[b - scan.n_owned];
+        if (owner != PairList::kNotAnImage) keep = i < owner || (i == owner && shift_is_positive(scan.positions, b, i));
       }
       partners[kept] = b;
       kept += keep;
@@ -360,7 +358,6 @@ void CellPairSearch::scan_particle(std::uint32_t i, PairList& out, std::vector<s
 void map_self_images(PairList& pairs, std::span<const Vec3> x, std::size_t n_owned, std::vector<std::uint32_t> image_owner) {
   pairs.image_owner = std::move(image_owner);
   if (pairs.image_owner.empty()) return;
-  auto shift_is_positive = [&](std::uint32_t image, std::uint32_t owner) { return deflect::solver::shift_is_positive(x, image, owner); };
   std::size_t kept = 0;
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const std::uint32_t a = pairs.first[k], b = pairs.second[k];
@@ -372,7 +369,7 @@ void map_self_images(PairList& pairs, std::span<const Vec3> x, std::size_t n_own
       const std::uint32_t owned = a < n_owned ? a : b;
       const std::uint32_t image = a < n_owned ? b : a;
       const std::uint32_t image_of = pairs.receiver(image, n_owned);
-      keep = owned < image_of || (owned == image_of && shift_is_positive(image, owned));
+      keep = owned < image_of || (owned == image_of && shift_is_positive(x, image, owned));
     }
     if (!keep) continue;
     pairs.first[kept] = a;

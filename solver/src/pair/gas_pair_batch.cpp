@@ -105,9 +105,8 @@ template <class W>
   lanes::with_one_first(b, [&](auto one) __attribute__((always_inline)) { density_terms_of<W, decltype(one)::value>(sides, b); });
 }
 
-// a -= m f, du += m e (as a + (-(m f)), which rounds as a - m f); drho += m work, kernel density += m W.
-// As in the solid scatter (solid_pair_batch.cpp), the sums of the run's first member stay in
-// registers while consecutive slots share it, with the same values and operations as through memory.
+// a -= m f, du += m e (as a + (-(m f)), which rounds as a - m f); drho += m work, kernel density += m W,
+// on a particle's sums held as vector registers (scatter_in_runs, pair_batch.hpp).
 struct GasSumsInRegisters {
   v4d head;     // a, du
   v2d drho_kd;  // drho, kernel density
@@ -119,11 +118,6 @@ struct GasSumsInRegisters {
     std::memcpy(acc.a, &head, sizeof head);
     std::memcpy(&acc.drho, &drho_kd, sizeof drho_kd);
   }
-  [[gnu::always_inline]] void add(const GasPairBatch& b, std::size_t s, double m, bool first_member, const v2d& work_w) {
-    const double fx = m * b.fx[s], fy = m * b.fy[s], fz = m * b.fz[s];
-    head += first_member ? v4d{-fx, -fy, -fz, m * b.energy_i[s]} : v4d{fx, fy, fz, m * b.energy_j[s]};
-    drho_kd += v2d(m * work_w);
-  }
 };
 
 [[gnu::always_inline]] inline void gas_scatter_lanes(const GasPairBatch& b, const GasBatchSide* sides,
@@ -131,29 +125,14 @@ struct GasSumsInRegisters {
   static_assert(offsetof(GasSums, du) == offsetof(GasSums, a) + 3 * sizeof(double) &&
                     offsetof(GasSums, kernel_density) == offsetof(GasSums, drho) + sizeof(double),
                 "the head spans a and du, the pair drho and kernel_density");
-  GasSums* run = nullptr;
-  GasSumsInRegisters held;
-  for (std::size_t s = 0; s < b.count; ++s) {
-    const v2d work_w = {b.work[s], b.w[s]};
-    GasSums* const acc_i = receiver_i[s];
-    if (acc_i != run) {
-      if (run != nullptr) held.store(*run);
-      run = acc_i;
-      if (run != nullptr) held.load(*run);
-    }
-    if (run != nullptr) held.add(b, s, sides[b.j[s]].m, true, work_w);
-    if (GasSums* const acc_j = receiver_j[s]) {
-      if (acc_j == run) {
-        held.add(b, s, sides[b.i[s]].m, false, work_w);
-      } else {
-        GasSumsInRegisters other;
-        other.load(*acc_j);
-        other.add(b, s, sides[b.i[s]].m, false, work_w);
-        other.store(*acc_j);
-      }
-    }
-  }
-  if (run != nullptr) held.store(*run);
+  scatter_in_runs<GasSumsInRegisters>(
+      b.count, receiver_i, receiver_j,
+      [&](GasSumsInRegisters& sums, std::size_t s, bool first_member) __attribute__((always_inline)) {
+        const double m = sides[first_member ? b.j[s] : b.i[s]].m;
+        const double fx = m * b.fx[s], fy = m * b.fy[s], fz = m * b.fz[s];
+        sums.head += first_member ? v4d{-fx, -fy, -fz, m * b.energy_i[s]} : v4d{fx, fy, fz, m * b.energy_j[s]};
+        sums.drho_kd += v2d(m * v2d{b.work[s], b.w[s]});
+      });
 }
 
 void gas_scatter_sse2(const GasPairBatch& b, const GasBatchSide* sides, GasSums* const* ri, GasSums* const* rj) {

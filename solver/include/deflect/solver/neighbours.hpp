@@ -102,7 +102,14 @@ class CellPairSearch {
   };
   void bin(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
            double kernel_extent);
-  void scan_particle(std::uint32_t i, PairList& out, std::vector<std::uint32_t>& partners) const;
+  /// What scan_particle needs of the find beside the bins: every position (owned and ghosts), the
+  /// owned count, and the self-images' owners per ghost (empty: none).
+  struct Scan {
+    std::span<const Vec3> positions;
+    std::size_t n_owned;
+    std::span<const std::uint32_t> image_owner;
+  };
+  void scan_particle(std::uint32_t i, const Scan& scan, PairList& out, std::vector<std::uint32_t>& partners) const;
 
   pair::SimdLevel simd_ = pair::SimdLevel::sse2;
   bool simd_chosen_ = false;
@@ -113,10 +120,6 @@ class CellPairSearch {
   std::vector<std::uint32_t> bin_slot_;  // bin()'s slot of every particle in its own bins (owned or ghost)
   std::vector<PairList> per_thread_;
   std::vector<std::vector<std::uint32_t>> partners_;  // per thread: one particle's candidates
-  // The find in progress: positions, owned count and the self-images' owners (empty: none).
-  std::span<const Vec3> positions_;
-  std::size_t n_owned_ = 0;
-  std::span<const std::uint32_t> image_owner_;
 };
 
 /// One-shot CellPairSearch. `n_owned` separates owned particles from ghosts; `kernel_extent` is

@@ -37,4 +37,41 @@ struct alignas(64) PairBatchSlots {
   void keep_slot(std::size_t from, std::size_t to) { i[to] = listed_i[from], j[to] = listed_j[from], k[to] = k[from]; }
 };
 
+/// Adds slots [0, count) into their members' sums in slot order: add(sums, s, first_member) adds
+/// slot s's side for its first (or second) member to `sums`, a Held (default-constructible, with
+/// load(const Acc&) and store(Acc&)); receiver_i[s] / receiver_j[s] is the member's Acc, or nullptr.
+/// The list is ordered by first member, so the current run's first member's sums stay in one Held
+/// (registers) while its slots last, instead of a load-add-store through memory per slot whose
+/// store-to-load latency chains the slots. A second member that receives into the run's sums (a
+/// periodic self-image of that particle) adds to the Held too: every add lands where the memory
+/// form would put it, in the same order, so the sums are bit-identical. Pays where runs are long
+/// (the gas sweeps: ~130 pairs in the support per particle on the shock tube); the solid sweep's
+/// runs of ~13 were slower this way (bench/README.md).
+template <class Held, class Acc, class Add>
+[[gnu::always_inline]] inline void scatter_in_runs(std::size_t count, Acc* const* receiver_i, Acc* const* receiver_j,
+                                                   Add&& add) {
+  Acc* run = nullptr;
+  Held held{};
+  for (std::size_t s = 0; s < count; ++s) {
+    Acc* const acc_i = receiver_i[s];
+    if (acc_i != run) {
+      if (run != nullptr) held.store(*run);
+      run = acc_i;
+      if (run != nullptr) held.load(*run);
+    }
+    if (run != nullptr) add(held, s, true);
+    if (Acc* const acc_j = receiver_j[s]) {
+      if (acc_j == run) {
+        add(held, s, false);
+      } else {
+        Held other{};
+        other.load(*acc_j);
+        add(other, s, false);
+        other.store(*acc_j);
+      }
+    }
+  }
+  if (run != nullptr) held.store(*run);
+}
+
 }  // namespace deflect::solver::pair
