@@ -418,7 +418,11 @@ void Domain::balance(ParticleStore& store, bool weight_by_time_bin) {
     // Every particle starts in the group of all ranks [0, size); each level halves every group
     // with more than one rank, cutting its particles at the coordinate that splits their work
     // in proportion to the ranks on either side. All groups of a level share one reduction.
-    std::vector<int> group_lo(n, 0), group_hi(n, size_);
+    // Kept between calls: fresh vectors of every particle would be page-faulted in at each re-partition.
+    std::vector<int>& group_lo = balance_group_lo_;
+    std::vector<int>& group_hi = balance_group_hi_;
+    group_lo.assign(n, 0);
+    group_hi.assign(n, size_);
     for (;;) {
       // Groups are identified by their first rank; gather the ones that still need a cut.
       std::vector<int> lo_of_group, hi_of_group;
@@ -501,7 +505,7 @@ void Domain::balance(ParticleStore& store, bool weight_by_time_bin) {
   sort_along_morton_curve(store);
 }
 
-void Domain::sort_along_morton_curve(ParticleStore& store) const {
+void Domain::sort_along_morton_curve(ParticleStore& store) {
   const std::size_t n = store.n_owned();
   const auto& x = store.get<field::Position>();
   const auto& id = store.get<field::GlobalId>();
@@ -512,13 +516,15 @@ void Domain::sort_along_morton_curve(ParticleStore& store) const {
     hi = hi.cwiseMax(x[i]);
   }
   const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(1e-300));
-  std::vector<std::uint64_t> key(n);
+  std::vector<std::uint64_t>& key = morton_key_;
+  key.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 s = ((x[i] - lo).cwiseQuotient(extent) * 2097151.0).cwiseMax(Vec3::Zero());
     key[i] = spread_bits(static_cast<std::uint64_t>(s[0])) | spread_bits(static_cast<std::uint64_t>(s[1])) << 1 |
              spread_bits(static_cast<std::uint64_t>(s[2])) << 2;
   }
-  std::vector<std::size_t> order(n);
+  std::vector<std::size_t>& order = morton_order_;
+  order.resize(n);
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return key[a] != key[b] ? key[a] < key[b] : id[a] < id[b];

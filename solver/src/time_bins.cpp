@@ -31,6 +31,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <sstream>
 
@@ -41,6 +42,13 @@ namespace {
 constexpr double kNotAtSync = std::numeric_limits<double>::infinity();
 
 std::int64_t ticks_of_bin(int bin, int max_bins) { return std::int64_t{1} << (max_bins - bin); }
+
+/// Whether the eight byte flags from `flags` on are all 0 (one unaligned load).
+bool eight_flags_clear(const std::uint8_t* flags) {
+  std::uint64_t word;
+  std::memcpy(&word, flags, sizeof word);
+  return word == 0;
+}
 
 /// The coarsest bin whose step base_dt / 2^k does not exceed `allowed`; max_bins when none fits.
 int bin_for(double allowed, double base_dt, int max_bins) {
@@ -197,30 +205,43 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
   const double extent = kernel_.extent();
   // The finest bin demanded by any neighbour that is inside the support, or will be before the
   // coarser one's step ends at the pair's present closing speed: a particle must not sleep
-  // through the arrival of a fast neighbour (the impactor). A maximum: independent of the order.
-  auto& demanded = thread_scratch<std::vector<std::int32_t>>();
-  demanded.assign(n, 0);
+  // through the arrival of a fast neighbour (the impactor). A maximum: independent of the order,
+  // so each thread takes a block of the list into its own demands and the blocks' maxima are the
+  // same for any thread count.
   std::array<double, 32> step_of_bin{};
   for (int k = 0; k <= max_bins; ++k) step_of_bin[static_cast<std::size_t>(k)] = std::ldexp(base_dt_, -k);
-  for (std::size_t k = 0; k < listed_pairs_.size(); ++k) {
-    const std::uint32_t i = listed_pairs_.first[k], j = listed_pairs_.second[k];
-    const int bin_i = bin[i], bin_j = bin[j];
-    // Most pairs are within the limit already, whatever their distance: decided without geometry,
-    // and first from the two bins alone (|bin_i - bin_j| <= limit: neither member can be too coarse,
-    // since each compares the other's bin with at least its own), before the receivers are looked up.
-    if (bin_j - bin_i <= limit && bin_i - bin_j <= limit) continue;
-    const std::uint32_t ri = listed_pairs_.receiver(i, n), rj = listed_pairs_.receiver(j, n);
-    const bool i_too_coarse = ri < n && bin_j - limit > std::max(bin_i, demanded[ri]);
-    const bool j_too_coarse = rj < n && bin_i - limit > std::max(bin_j, demanded[rj]);
-    if (!i_too_coarse && !j_too_coarse) continue;
-    const double reach = extent * std::max(h[i], h[j]);
-    const Vec3 r_ij = x[i] - x[j];
-    const double r = r_ij.norm();
-    const double closing_speed = r > 0.0 ? std::max(0.0, -(v[i] - v[j]).dot(r_ij) / r) : 0.0;
-    const double coarser_step = step_of_bin[static_cast<std::size_t>(std::min(bin_i, bin_j))];
-    if (r - closing_speed * coarser_step >= reach) continue;
-    if (i_too_coarse) demanded[ri] = bin_j - limit;
-    if (j_too_coarse) demanded[rj] = bin_i - limit;
+  const std::size_t pairs = listed_pairs_.size();
+  const int threads = threads_for(pairs, 65536);
+  if (bin_demand_.size() < static_cast<std::size_t>(threads)) bin_demand_.resize(static_cast<std::size_t>(threads));
+  parallel_region(threads, [&](int t) {
+    std::vector<std::int32_t>& demanded = bin_demand_[static_cast<std::size_t>(t)];
+    demanded.assign(n, 0);
+    const Block block = block_of(pairs, t, threads);
+    for (std::size_t k = block.begin; k < block.end; ++k) {
+      const std::uint32_t i = listed_pairs_.first[k], j = listed_pairs_.second[k];
+      const int bin_i = bin[i], bin_j = bin[j];
+      // Most pairs are within the limit already, whatever their distance: decided without geometry,
+      // and first from the two bins alone (|bin_i - bin_j| <= limit: neither member can be too coarse,
+      // since each compares the other's bin with at least its own), before the receivers are looked up.
+      if (bin_j - bin_i <= limit && bin_i - bin_j <= limit) continue;
+      const std::uint32_t ri = listed_pairs_.receiver(i, n), rj = listed_pairs_.receiver(j, n);
+      const bool i_too_coarse = ri < n && bin_j - limit > std::max(bin_i, demanded[ri]);
+      const bool j_too_coarse = rj < n && bin_i - limit > std::max(bin_j, demanded[rj]);
+      if (!i_too_coarse && !j_too_coarse) continue;
+      const double reach = extent * std::max(h[i], h[j]);
+      const Vec3 r_ij = x[i] - x[j];
+      const double r = r_ij.norm();
+      const double closing_speed = r > 0.0 ? std::max(0.0, -(v[i] - v[j]).dot(r_ij) / r) : 0.0;
+      const double coarser_step = step_of_bin[static_cast<std::size_t>(std::min(bin_i, bin_j))];
+      if (r - closing_speed * coarser_step >= reach) continue;
+      if (i_too_coarse) demanded[ri] = bin_j - limit;
+      if (j_too_coarse) demanded[rj] = bin_i - limit;
+    }
+  });
+  std::vector<std::int32_t>& demanded = bin_demand_[0];
+  for (int t = 1; t < threads; ++t) {
+    const std::vector<std::int32_t>& more = bin_demand_[static_cast<std::size_t>(t)];
+    parallel_for(n, [&](std::size_t i) { demanded[i] = std::max(demanded[i], more[i]); });
   }
   auto& end = store_.get<field::StepEndTick>();
   const double tick = std::ldexp(base_dt_, -max_bins);
@@ -291,53 +312,81 @@ void Simulation::exchange_pair_impulses() {
     own_a[i] = Vec3::Zero();
     own_du[i] = 0.0;
   }
-  // One pass in list order: the sums do not depend on the thread count.
-  for (std::size_t k = 0; k < visited.size(); ++k) {
-    if (!visited[k]) continue;
-    const std::uint32_t i = listed_pairs_.first[k], j = listed_pairs_.second[k];
+  // One pass in list order: the sums do not depend on the thread count. At a sub-step only a few
+  // pairs were evaluated, so the unvisited ones are skipped eight flags at a time. The columns are
+  // held as raw pointers: through the vectors the compiler reloads every base address after each
+  // store, since a double store might alias them.
+  const std::size_t pairs = visited.size();
+  const std::uint8_t* const was_visited = visited.data();
+  const std::uint32_t* const first = listed_pairs_.first.data();
+  const std::uint32_t* const second = listed_pairs_.second.data();
+  const double* const mass = m.data();
+  const double* const close_half = closing_half.data();
+  const double* const open_half = opening_half.data();
+  const Vec3* const force = pair_exchange_.force.data();
+  const double* const energy_i = pair_exchange_.energy_i.data();
+  const double* const energy_j = pair_exchange_.energy_j.data();
+  Vec3* const closing_v = impulses.closing_v.data();
+  Vec3* const opening_v = impulses.opening_v.data();
+  Vec3* const pending_v = impulses.pending_v.data();
+  double* const closing_u = impulses.closing_u.data();
+  double* const opening_u = impulses.opening_u.data();
+  double* const pending_u = impulses.pending_u.data();
+  std::uint8_t* const touched = impulses.touched.data();
+  Vec3* const own_acceleration = own_a.data();
+  double* const own_energy_rate = own_du.data();
+  for (std::size_t k = 0; k < pairs; ++k) {
+    if ((k & 7) == 0) {
+      while (k + 8 <= pairs && eight_flags_clear(was_visited + k)) k += 8;
+      if (k >= pairs) break;
+    }
+    if (!was_visited[k]) continue;
+    const std::uint32_t i = first[k], j = second[k];
     const std::uint32_t ri = listed_pairs_.receiver(i, n), rj = listed_pairs_.receiver(j, n);
     // The pair's half steps are those of its finer member: the smaller of the two (infinite for a
     // member not at this sync point; at least one member is).
-    const double w_close = std::min(closing_half[i], closing_half[j]);
-    const double w_open = std::min(opening_half[i], opening_half[j]);
-    const Vec3& f = pair_exchange_.force[k];
+    const double w_close = std::min(close_half[i], close_half[j]);
+    const double w_open = std::min(open_half[i], open_half[j]);
+    const Vec3 f = force[k];
     if (ri < n) {
-      impulses.closing_v[ri] += (m[j] * w_close) * f;
-      impulses.opening_v[ri] += (m[j] * w_open) * f;
-      impulses.closing_u[ri] += m[j] * w_close * pair_exchange_.energy_i[k];
-      impulses.opening_u[ri] += m[j] * w_open * pair_exchange_.energy_i[k];
-      impulses.touched[ri] = 1;
-      if (opening_half[i] <= opening_half[j]) {  // i integrates this pair over its next step
-        own_a[ri] += m[j] * f;
-        own_du[ri] += m[j] * pair_exchange_.energy_i[k];
+      const double m_j = mass[j], e_i = energy_i[k];
+      closing_v[ri] += (m_j * w_close) * f;
+      opening_v[ri] += (m_j * w_open) * f;
+      closing_u[ri] += m_j * w_close * e_i;
+      opening_u[ri] += m_j * w_open * e_i;
+      touched[ri] = 1;
+      if (open_half[i] <= open_half[j]) {  // i integrates this pair over its next step
+        own_acceleration[ri] += m_j * f;
+        own_energy_rate[ri] += m_j * e_i;
       } else {
-        impulses.pending_v[ri] += (m[j] * w_open) * f;
-        impulses.pending_u[ri] += m[j] * w_open * pair_exchange_.energy_i[k];
+        pending_v[ri] += (m_j * w_open) * f;
+        pending_u[ri] += m_j * w_open * e_i;
       }
     }
     if (rj < n) {
-      impulses.closing_v[rj] -= (m[i] * w_close) * f;
-      impulses.opening_v[rj] -= (m[i] * w_open) * f;
-      impulses.closing_u[rj] += m[i] * w_close * pair_exchange_.energy_j[k];
-      impulses.opening_u[rj] += m[i] * w_open * pair_exchange_.energy_j[k];
-      impulses.touched[rj] = 1;
-      if (opening_half[j] <= opening_half[i]) {
-        own_a[rj] -= m[i] * f;
-        own_du[rj] += m[i] * pair_exchange_.energy_j[k];
+      const double m_i = mass[i], e_j = energy_j[k];
+      closing_v[rj] -= (m_i * w_close) * f;
+      opening_v[rj] -= (m_i * w_open) * f;
+      closing_u[rj] += m_i * w_close * e_j;
+      opening_u[rj] += m_i * w_open * e_j;
+      touched[rj] = 1;
+      if (open_half[j] <= open_half[i]) {
+        own_acceleration[rj] -= m_i * f;
+        own_energy_rate[rj] += m_i * e_j;
       } else {
-        impulses.pending_v[rj] -= (m[i] * w_open) * f;
-        impulses.pending_u[rj] += m[i] * w_open * pair_exchange_.energy_j[k];
+        pending_v[rj] -= (m_i * w_open) * f;
+        pending_u[rj] += m_i * w_open * e_j;
       }
     }
   }
   // A particle whose pairs were evaluated here gets the new pending halves; the others keep theirs
   // (their finer partners' steps are still running).
-  auto& pending_v = store_.get<field::PendingVelocity>();
-  auto& pending_u = store_.get<field::PendingEnergy>();
+  auto& stored_pending_v = store_.get<field::PendingVelocity>();
+  auto& stored_pending_u = store_.get<field::PendingEnergy>();
   for (std::size_t i = 0; i < n; ++i) {
-    if (!impulses.touched[i]) continue;
-    pending_v[i] = impulses.pending_v[i];
-    pending_u[i] = impulses.pending_u[i];
+    if (!touched[i]) continue;
+    stored_pending_v[i] = pending_v[i];
+    stored_pending_u[i] = pending_u[i];
   }
 }
 

@@ -93,7 +93,7 @@ class Domain {
   /// Copiers of every field with some role of `with_role` and none of `without_role`.
   static std::vector<FieldCopier> field_copiers(unsigned with_role, unsigned without_role = 0);
   void migrate(ParticleStore& store, const std::vector<int>& destination);
-  void sort_along_morton_curve(ParticleStore& store) const;
+  void sort_along_morton_curve(ParticleStore& store);
 
   MPI_Comm comm_;
   int rank_ = 0;
@@ -108,6 +108,10 @@ class Domain {
   std::vector<char> halo_send_, halo_recv_;             // exchange()'s and migrate()'s buffers, kept between calls (no zeroing per step)
   std::vector<std::size_t> migrate_place_;              // migrate(): each particle's record offset in the send buffer
   std::size_t ghost_sources_total_ = 0;
+  // balance()'s scratch, kept between re-partitions.
+  std::vector<int> balance_group_lo_, balance_group_hi_;
+  std::vector<std::uint64_t> morton_key_;
+  std::vector<std::size_t> morton_order_;
 };
 
 }  // namespace deflect::solver

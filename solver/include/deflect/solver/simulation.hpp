@@ -169,6 +169,7 @@ class Simulation {
   std::vector<std::vector<std::uint32_t>> active_members_;
   bool all_active_ = true;
   PairExchange pair_exchange_;  // the last sweep's pair impulses (time bins)
+  std::vector<std::vector<std::int32_t>> bin_demand_;  // limit_bins_by_neighbours(): per thread, kept
   bool full_sync_ = true;
   double base_time_ = 0.0;
   double base_dt_ = 0.0;
