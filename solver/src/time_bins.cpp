@@ -128,6 +128,8 @@ struct Impulses {
   std::vector<Vec3> closing_v, opening_v, pending_v;
   std::vector<double> closing_u, opening_u, pending_u;
   std::vector<std::uint8_t> touched;
+  std::vector<Vec3> own_a;     // a second thread's own-pair rates (the first writes the store's)
+  std::vector<double> own_du;
 };
 
 }  // namespace
@@ -211,22 +213,36 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
   std::array<double, 32> step_of_bin{};
   for (int k = 0; k <= max_bins; ++k) step_of_bin[static_cast<std::size_t>(k)] = std::ldexp(base_dt_, -k);
   const std::size_t pairs = listed_pairs_.size();
-  const int threads = threads_for(pairs, 65536);
+  const int threads = threads_for(pairs, 8192);
   if (bin_demand_.size() < static_cast<std::size_t>(threads)) bin_demand_.resize(static_cast<std::size_t>(threads));
   parallel_region(threads, [&](int t) {
-    std::vector<std::int32_t>& demanded = bin_demand_[static_cast<std::size_t>(t)];
-    demanded.assign(n, 0);
+    std::vector<std::int32_t>& demands = bin_demand_[static_cast<std::size_t>(t)];
+    demands.assign(n, 0);
+    // Raw pointers and locals, not captures: an int store into the demands might otherwise alias
+    // (and force reloads of) everything reached through a reference.
+    std::int32_t* const demanded = demands.data();
+    const std::int32_t* const bin_of = bin.data();
+    const std::uint32_t* const first = listed_pairs_.first.data();
+    const std::uint32_t* const second = listed_pairs_.second.data();
+    const std::size_t owned = n;
+    const int allowed_gap = limit;
+    const std::uint32_t* const image_owner = listed_pairs_.image_owner.empty() ? nullptr : listed_pairs_.image_owner.data();
+    auto receiver = [owned, image_owner](std::uint32_t p) -> std::uint32_t {
+      if (p < owned) return p;
+      return image_owner == nullptr ? PairList::kNotAnImage : image_owner[p - owned];
+    };
     const Block block = block_of(pairs, t, threads);
-    for (std::size_t k = block.begin; k < block.end; ++k) {
-      const std::uint32_t i = listed_pairs_.first[k], j = listed_pairs_.second[k];
-      const int bin_i = bin[i], bin_j = bin[j];
+    const std::size_t end = block.end;
+    for (std::size_t k = block.begin; k < end; ++k) {
+      const std::uint32_t i = first[k], j = second[k];
+      const int bin_i = bin_of[i], bin_j = bin_of[j];
       // Most pairs are within the limit already, whatever their distance: decided without geometry,
       // and first from the two bins alone (|bin_i - bin_j| <= limit: neither member can be too coarse,
       // since each compares the other's bin with at least its own), before the receivers are looked up.
-      if (bin_j - bin_i <= limit && bin_i - bin_j <= limit) continue;
-      const std::uint32_t ri = listed_pairs_.receiver(i, n), rj = listed_pairs_.receiver(j, n);
-      const bool i_too_coarse = ri < n && bin_j - limit > std::max(bin_i, demanded[ri]);
-      const bool j_too_coarse = rj < n && bin_i - limit > std::max(bin_j, demanded[rj]);
+      if (bin_j - bin_i <= allowed_gap && bin_i - bin_j <= allowed_gap) continue;
+      const std::uint32_t ri = receiver(i), rj = receiver(j);
+      const bool i_too_coarse = ri < owned && bin_j - allowed_gap > std::max(bin_i, demanded[ri]);
+      const bool j_too_coarse = rj < owned && bin_i - allowed_gap > std::max(bin_j, demanded[rj]);
       if (!i_too_coarse && !j_too_coarse) continue;
       const double reach = extent * std::max(h[i], h[j]);
       const Vec3 r_ij = x[i] - x[j];
@@ -234,8 +250,8 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
       const double closing_speed = r > 0.0 ? std::max(0.0, -(v[i] - v[j]).dot(r_ij) / r) : 0.0;
       const double coarser_step = step_of_bin[static_cast<std::size_t>(std::min(bin_i, bin_j))];
       if (r - closing_speed * coarser_step >= reach) continue;
-      if (i_too_coarse) demanded[ri] = bin_j - limit;
-      if (j_too_coarse) demanded[rj] = bin_i - limit;
+      if (i_too_coarse) demanded[ri] = bin_j - allowed_gap;
+      if (j_too_coarse) demanded[rj] = bin_i - allowed_gap;
     }
   });
   std::vector<std::int32_t>& demanded = bin_demand_[0];
@@ -246,9 +262,10 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
   auto& end = store_.get<field::StepEndTick>();
   const double tick = std::ldexp(base_dt_, -max_bins);
   const HalfState half{store_, numerics_.density == DensityMode::continuity, has_solids_, density_floor_};
-  for (std::size_t i = 0; i < n; ++i) {
+  statistics_.woken += static_cast<long>(parallel_count(n, [&](std::size_t i) {
     const int wanted = std::min(demanded[i], max_bins);
-    if (wanted <= bin[i]) continue;
+    if (wanted <= bin[i]) return false;
+    bool woken = false;
     if (!at_base_start && !active_[i]) {
       // Asleep in a coarse step while a neighbour now steps much finer: end the step at the next
       // tick of the finer bin, and take back the part of its own opening kick beyond it. (Its
@@ -259,11 +276,12 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
       if (new_end < end[i]) {
         half.kick(i, -0.5 * static_cast<double>(end[i] - new_end) * tick);
         end[i] = new_end;
-        ++statistics_.woken;
+        woken = true;
       }
     }
     bin[i] = wanted;
-  }
+    return woken;
+  }));
 }
 
 void Simulation::reschedule_active(std::int64_t now) {
@@ -273,22 +291,23 @@ void Simulation::reschedule_active(std::int64_t now) {
   auto& start = store_.get<field::StepStartTick>();
   auto& end = store_.get<field::StepEndTick>();
   const double tick = std::ldexp(base_dt_, -max_bins);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!active_[i]) continue;
+  statistics_.bins_over_cfl += static_cast<long>(parallel_count(n, [&](std::size_t i) {
+    if (!active_[i]) return false;
     const double last = static_cast<double>(end[i] - start[i]) * tick;
     const double allowed = std::min(numerics_.cfl * particle_time_step(i), 2.0 * last);
     int k = bin_for(allowed, base_dt_, max_bins);
-    if (std::ldexp(base_dt_, -k) > allowed * (1.0 + 1e-12)) ++statistics_.bins_over_cfl;
+    const bool over_cfl = std::ldexp(base_dt_, -k) > allowed * (1.0 + 1e-12);
     // A longer step must start on a multiple of its length (finer ones always do).
     while (now % ticks_of_bin(k, max_bins) != 0) ++k;
     bin[i] = k;
-  }
+    return over_cfl;
+  }));
   limit_bins_by_neighbours(now, false);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!active_[i]) continue;
+  parallel_for(n, [&](std::size_t i) {
+    if (!active_[i]) return;
     start[i] = now;
     end[i] = now + ticks_of_bin(bin[i], max_bins);
-  }
+  });
 }
 
 void Simulation::exchange_pair_impulses() {
@@ -298,96 +317,136 @@ void Simulation::exchange_pair_impulses() {
   const auto& opening_half = store_.get<field::OpeningHalfStep>();
   auto& own_a = store_.get<field::OwnAcceleration>();
   auto& own_du = store_.get<field::OwnEnergyRate>();
-  auto& impulses = thread_scratch<Impulses>();
-  impulses.closing_v.assign(n, Vec3::Zero());
-  impulses.opening_v.assign(n, Vec3::Zero());
-  impulses.closing_u.assign(n, 0.0);
-  impulses.opening_u.assign(n, 0.0);
-  impulses.pending_v.assign(n, Vec3::Zero());
-  impulses.pending_u.assign(n, 0.0);
-  impulses.touched.assign(n, 0);
-  const auto& visited = pair_exchange_.visited;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!all_active_ && !active_[i]) continue;
+  parallel_for(n, [&](std::size_t i) {
+    if (!all_active_ && !active_[i]) return;
     own_a[i] = Vec3::Zero();
     own_du[i] = 0.0;
-  }
-  // One pass in list order: the sums do not depend on the thread count. At a sub-step only a few
-  // pairs were evaluated, so the unvisited ones are skipped eight flags at a time. The columns are
-  // held as raw pointers: through the vectors the compiler reloads every base address after each
-  // store, since a double store might alias them.
+  });
+  // Each thread sums a contiguous block of the list in list order into its own impulses (the
+  // first thread into the caller's, and its own-pair rates straight into the store); the blocks
+  // are then added in thread order. One thread sums exactly as a single pass in list order; more
+  // threads change only the association of the sums (round-off), as in every pair sweep.
+  auto& impulses = thread_scratch<Impulses>();
+  auto& more = thread_scratch<std::vector<Impulses>>();
+  const auto& visited = pair_exchange_.visited;
   const std::size_t pairs = visited.size();
-  const std::uint8_t* const was_visited = visited.data();
-  const std::uint32_t* const first = listed_pairs_.first.data();
-  const std::uint32_t* const second = listed_pairs_.second.data();
-  const double* const mass = m.data();
-  const double* const close_half = closing_half.data();
-  const double* const open_half = opening_half.data();
-  const Vec3* const force = pair_exchange_.force.data();
-  const double* const energy_i = pair_exchange_.energy_i.data();
-  const double* const energy_j = pair_exchange_.energy_j.data();
-  Vec3* const closing_v = impulses.closing_v.data();
-  Vec3* const opening_v = impulses.opening_v.data();
-  Vec3* const pending_v = impulses.pending_v.data();
-  double* const closing_u = impulses.closing_u.data();
-  double* const opening_u = impulses.opening_u.data();
-  double* const pending_u = impulses.pending_u.data();
-  std::uint8_t* const touched = impulses.touched.data();
-  Vec3* const own_acceleration = own_a.data();
-  double* const own_energy_rate = own_du.data();
-  for (std::size_t k = 0; k < pairs; ++k) {
-    if ((k & 7) == 0) {
-      while (k + 8 <= pairs && eight_flags_clear(was_visited + k)) k += 8;
-      if (k >= pairs) break;
+  const int threads = threads_for(pairs, 8192);
+  if (more.size() + 1 < static_cast<std::size_t>(threads)) more.resize(static_cast<std::size_t>(threads) - 1);
+  parallel_region(threads, [&](int t) {
+    Impulses& mine = t == 0 ? impulses : more[static_cast<std::size_t>(t) - 1];
+    mine.closing_v.assign(n, Vec3::Zero());
+    mine.opening_v.assign(n, Vec3::Zero());
+    mine.closing_u.assign(n, 0.0);
+    mine.opening_u.assign(n, 0.0);
+    mine.pending_v.assign(n, Vec3::Zero());
+    mine.pending_u.assign(n, 0.0);
+    mine.touched.assign(n, 0);
+    if (t > 0) {
+      mine.own_a.assign(n, Vec3::Zero());
+      mine.own_du.assign(n, 0.0);
     }
-    if (!was_visited[k]) continue;
-    const std::uint32_t i = first[k], j = second[k];
-    const std::uint32_t ri = listed_pairs_.receiver(i, n), rj = listed_pairs_.receiver(j, n);
-    // The pair's half steps are those of its finer member: the smaller of the two (infinite for a
-    // member not at this sync point; at least one member is).
-    const double w_close = std::min(close_half[i], close_half[j]);
-    const double w_open = std::min(open_half[i], open_half[j]);
-    const Vec3 f = force[k];
-    if (ri < n) {
-      const double m_j = mass[j], e_i = energy_i[k];
-      closing_v[ri] += (m_j * w_close) * f;
-      opening_v[ri] += (m_j * w_open) * f;
-      closing_u[ri] += m_j * w_close * e_i;
-      opening_u[ri] += m_j * w_open * e_i;
-      touched[ri] = 1;
-      if (open_half[i] <= open_half[j]) {  // i integrates this pair over its next step
-        own_acceleration[ri] += m_j * f;
-        own_energy_rate[ri] += m_j * e_i;
-      } else {
-        pending_v[ri] += (m_j * w_open) * f;
-        pending_u[ri] += m_j * w_open * e_i;
+    // At a sub-step only a few pairs were evaluated, so the unvisited ones are skipped eight flags
+    // at a time. The columns are held as raw pointers: through the vectors the compiler reloads
+    // every base address after each store, since a double store might alias them.
+    const std::uint8_t* const was_visited = visited.data();
+    const std::uint32_t* const first = listed_pairs_.first.data();
+    const std::uint32_t* const second = listed_pairs_.second.data();
+    const double* const mass = m.data();
+    const double* const close_half = closing_half.data();
+    const double* const open_half = opening_half.data();
+    const Vec3* const force = pair_exchange_.force.data();
+    const double* const energy_i = pair_exchange_.energy_i.data();
+    const double* const energy_j = pair_exchange_.energy_j.data();
+    Vec3* const closing_v = mine.closing_v.data();
+    Vec3* const opening_v = mine.opening_v.data();
+    Vec3* const pending_v = mine.pending_v.data();
+    double* const closing_u = mine.closing_u.data();
+    double* const opening_u = mine.opening_u.data();
+    double* const pending_u = mine.pending_u.data();
+    std::uint8_t* const touched = mine.touched.data();
+    Vec3* const own_acceleration = t == 0 ? own_a.data() : mine.own_a.data();
+    double* const own_energy_rate = t == 0 ? own_du.data() : mine.own_du.data();
+    // Locals, not captures: after each byte store (touched) the compiler must reload anything it
+    // reaches through a reference.
+    const std::size_t owned = n;
+    const std::uint32_t* const image_owner = listed_pairs_.image_owner.empty() ? nullptr : listed_pairs_.image_owner.data();
+    auto receiver = [owned, image_owner](std::uint32_t p) -> std::uint32_t {
+      if (p < owned) return p;
+      return image_owner == nullptr ? PairList::kNotAnImage : image_owner[p - owned];
+    };
+    const Block block = block_of(pairs, t, threads);
+    const std::size_t end = block.end;
+    for (std::size_t k = block.begin; k < end; ++k) {
+      if ((k & 7) == 0) {
+        while (k + 8 <= end && eight_flags_clear(was_visited + k)) k += 8;
+        if (k >= end) break;
+      }
+      if (!was_visited[k]) continue;
+      const std::uint32_t i = first[k], j = second[k];
+      const std::uint32_t ri = receiver(i), rj = receiver(j);
+      // The pair's half steps are those of its finer member: the smaller of the two (infinite for
+      // a member not at this sync point; at least one member is).
+      const double w_close = std::min(close_half[i], close_half[j]);
+      const double w_open = std::min(open_half[i], open_half[j]);
+      const Vec3 f = force[k];
+      if (ri < owned) {
+        const double m_j = mass[j], e_i = energy_i[k];
+        closing_v[ri] += (m_j * w_close) * f;
+        opening_v[ri] += (m_j * w_open) * f;
+        closing_u[ri] += m_j * w_close * e_i;
+        opening_u[ri] += m_j * w_open * e_i;
+        touched[ri] = 1;
+        if (open_half[i] <= open_half[j]) {  // i integrates this pair over its next step
+          own_acceleration[ri] += m_j * f;
+          own_energy_rate[ri] += m_j * e_i;
+        } else {
+          pending_v[ri] += (m_j * w_open) * f;
+          pending_u[ri] += m_j * w_open * e_i;
+        }
+      }
+      if (rj < owned) {
+        const double m_i = mass[i], e_j = energy_j[k];
+        closing_v[rj] -= (m_i * w_close) * f;
+        opening_v[rj] -= (m_i * w_open) * f;
+        closing_u[rj] += m_i * w_close * e_j;
+        opening_u[rj] += m_i * w_open * e_j;
+        touched[rj] = 1;
+        if (open_half[j] <= open_half[i]) {
+          own_acceleration[rj] -= m_i * f;
+          own_energy_rate[rj] += m_i * e_j;
+        } else {
+          pending_v[rj] -= (m_i * w_open) * f;
+          pending_u[rj] += m_i * w_open * e_j;
+        }
       }
     }
-    if (rj < n) {
-      const double m_i = mass[i], e_j = energy_j[k];
-      closing_v[rj] -= (m_i * w_close) * f;
-      opening_v[rj] -= (m_i * w_open) * f;
-      closing_u[rj] += m_i * w_close * e_j;
-      opening_u[rj] += m_i * w_open * e_j;
-      touched[rj] = 1;
-      if (open_half[j] <= open_half[i]) {
-        own_acceleration[rj] -= m_i * f;
-        own_energy_rate[rj] += m_i * e_j;
-      } else {
-        pending_v[rj] -= (m_i * w_open) * f;
-        pending_u[rj] += m_i * w_open * e_j;
+  });
+  if (threads > 1) {
+    parallel_for(n, [&](std::size_t i) {
+      for (int t = 1; t < threads; ++t) {
+        const Impulses& other = more[static_cast<std::size_t>(t) - 1];
+        if (!other.touched[i]) continue;
+        impulses.closing_v[i] += other.closing_v[i];
+        impulses.opening_v[i] += other.opening_v[i];
+        impulses.closing_u[i] += other.closing_u[i];
+        impulses.opening_u[i] += other.opening_u[i];
+        impulses.pending_v[i] += other.pending_v[i];
+        impulses.pending_u[i] += other.pending_u[i];
+        impulses.touched[i] = 1;
+        own_a[i] += other.own_a[i];
+        own_du[i] += other.own_du[i];
       }
-    }
+    });
   }
   // A particle whose pairs were evaluated here gets the new pending halves; the others keep theirs
   // (their finer partners' steps are still running).
-  auto& stored_pending_v = store_.get<field::PendingVelocity>();
-  auto& stored_pending_u = store_.get<field::PendingEnergy>();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!touched[i]) continue;
-    stored_pending_v[i] = pending_v[i];
-    stored_pending_u[i] = pending_u[i];
-  }
+  auto& pending_v = store_.get<field::PendingVelocity>();
+  auto& pending_u = store_.get<field::PendingEnergy>();
+  parallel_for(n, [&](std::size_t i) {
+    if (!impulses.touched[i]) return;
+    pending_v[i] = impulses.pending_v[i];
+    pending_u[i] = impulses.pending_u[i];
+  });
 }
 
 void Simulation::open_first_base_step() {
@@ -432,20 +491,20 @@ void Simulation::step_binned() {
   const auto& bin = store_.get<field::TimeBin>();
   auto& closing_half = store_.get<field::ClosingHalfStep>();
   auto& opening_half = store_.get<field::OpeningHalfStep>();
-  for (std::size_t i = 0; i < store_.n_owned(); ++i) {
+  parallel_for(store_.n_owned(), [&](std::size_t i) {
     start[i] = 0;
     end[i] = ticks_of_bin(bin[i], max_bins);
-  }
+  });
 
   statistics_.substeps = 0;
   statistics_.particle_updates = 0;
   std::int64_t now = 0;
   while (now < ticks) {
     const double tick = std::ldexp(base_dt_, -max_bins);
-    std::int64_t local_next = ticks;
-    for (std::size_t i = 0; i < store_.n_owned(); ++i) local_next = std::min(local_next, end[i]);
     // Tick counts up to 2^20 are exact in a double.
-    const auto next = static_cast<std::int64_t>(domain_.min(static_cast<double>(local_next)));
+    const double local_next = parallel_min(
+        store_.n_owned(), [&](std::size_t i) { return static_cast<double>(end[i]); }, static_cast<double>(ticks));
+    const auto next = static_cast<std::int64_t>(domain_.min(local_next));
     const double drift = time_at_tick(next) - time_at_tick(now);
     // Drift everyone; predict every particle's state to the sync point from its last rates.
     parallel_for(store_.n_owned(), [&](std::size_t i) {
@@ -454,20 +513,20 @@ void Simulation::step_binned() {
     });
     time_ = time_at_tick(next);
     sync_tick_ = next;
-    std::size_t active_count = 0;
     active_.resize(store_.n_owned());
-    for (std::size_t i = 0; i < store_.n_owned(); ++i) {
+    const std::size_t active_count = parallel_count(store_.n_owned(), [&](std::size_t i) {
       active_[i] = end[i] == next;
-      active_count += active_[i];
-    }
+      return active_[i] != 0;
+    });
     full_sync_ = next == ticks;
     all_active_ = full_sync_;  // every step ends at the base step's end
     compute_derivatives();
     // A rebalance at the full sync may have moved particles: everything below reads the store.
     const std::size_t n = store_.n_owned();
     if (all_active_) active_.assign(n, 1);
-    for (std::size_t i = 0; i < n; ++i)
+    parallel_for(n, [&](std::size_t i) {
       closing_half[i] = active_[i] ? 0.5 * static_cast<double>(end[i] - start[i]) * tick : kNotAtSync;
+    });
     if (full_sync_) {
       // Plan the next base step now, so that a checkpoint written after this step holds it opened.
       dt_ = base_dt_;
@@ -476,8 +535,9 @@ void Simulation::step_binned() {
       reschedule_active(next);
     }
     const double next_tick = std::ldexp(base_dt_, -max_bins);
-    for (std::size_t i = 0; i < n; ++i)
+    parallel_for(n, [&](std::size_t i) {
       opening_half[i] = active_[i] ? 0.5 * static_cast<double>(end[i] - start[i]) * next_tick : kNotAtSync;
+    });
     domain_.update_ghosts<field::ClosingHalfStep, field::OpeningHalfStep>(store_);
     exchange_pair_impulses();
     const auto& impulses = thread_scratch<Impulses>();

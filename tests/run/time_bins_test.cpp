@@ -1,9 +1,10 @@
 // Individual time steps (numerics.time_bins) on the coarse inverse test, the graded impact target
 // they exist for: the same ΔV as the global step within a stated tolerance, total momentum kept to
-// round-off, the energy drift beside the global step's, less work, and a restart from a cadence checkpoint that repeats the uninterrupted history bit for bit.
+// round-off, the energy drift beside the global step's, less work, a restart from a cadence checkpoint that repeats the uninterrupted history bit for bit, and 2 threads that repeat bit for bit and agree with 1 thread to round-off.
 #include "run_test_support.hpp"
 
 #include "deflect/solver/checkpoint.hpp"
+#include "deflect/solver/parallel.hpp"
 #include "deflect/solver/run.hpp"
 
 #include <catch2/catch.hpp>
@@ -115,4 +116,38 @@ TEST_CASE("time bins: a restart from a cadence checkpoint repeats the uninterrup
   CHECK(difference.rows_a > 4);
   CHECK(difference.rows_a == difference.rows_b);
   CHECK(difference.worst_relative == 0.0);
+}
+
+// The time-binned step's own passes run on threads: the limiter's pass over the pair list (per-thread
+// demands merged by max, exact), the pair exchange (per-thread impulse sums added in thread order:
+// round-off) and the per-particle passes of the sub-steps. The coarse set-up has 4,810 particles
+// (more than 2,048 a thread) and far more than 8,192 listed pairs, so each of them splits over 2
+// threads. On this set-up the 2-thread history happens to equal the 1-thread one bit for bit.
+TEST_CASE("time bins: 2 threads repeat bit for bit, agree with 1 thread to round-off and keep momentum",
+          "[run][time-bins][threads]") {
+  ScratchDirectory scratch;
+  const auto spec = coarse_spec(4, 0.8e-3);
+  const auto one = solve_spec(scratch, "one", spec);
+  solver::set_threads(2);
+  const auto two = solve_spec(scratch, "two", spec);
+  const auto again = solve_spec(scratch, "again", spec);
+  solver::set_threads(1);
+  REQUIRE(one.status == solver::RunStatus::finished);
+  REQUIRE(two.status == solver::RunStatus::finished);
+  REQUIRE(again.status == solver::RunStatus::finished);
+  const auto history_one = solver::output::read_history_csv(scratch.file("one/history.h5"));
+  const auto history_two = solver::output::read_history_csv(scratch.file("two/history.h5"));
+  const auto repeat = compare_histories(history_two, solver::output::read_history_csv(scratch.file("again/history.h5")));
+  const auto across = compare_histories(history_one, history_two);
+  const auto drift_two = drift_of(history_two);
+  std::cout << "time bins, 2 threads: " << two.result["substeps"] << " sub-steps (1 thread: " << one.result["substeps"]
+            << "); repeat: largest relative difference " << repeat.worst_relative << "; against 1 thread "
+            << across.worst_relative << " (" << across.worst_column << "); momentum drift " << drift_two.momentum << "\n";
+  CHECK(two.result["threads"] == 2);
+  CHECK(two.result["substeps"] == one.result["substeps"]);  // the bins do not depend on the split
+  CHECK(repeat.rows_a > 4);
+  CHECK(repeat.worst_relative == 0.0);
+  CHECK(across.rows_a == across.rows_b);
+  CHECK(across.worst_relative < 1e-10);
+  CHECK(drift_two.momentum <= 1e-12);
 }

@@ -108,6 +108,23 @@ double parallel_min(std::size_t count, Fn&& value, double none, std::size_t grai
   return m;
 }
 
+/// The number of i in [0, count) for which fn(i) (which may also do element-wise work) is true.
+/// Exact for any split.
+template <class Fn>
+std::size_t parallel_count(std::size_t count, Fn&& fn, std::size_t grain = 4096) {
+  const int threads = threads_for(count, grain);
+  std::vector<std::size_t> partial(static_cast<std::size_t>(threads), 0);
+  parallel_region(threads, [&](int t) {
+    const Block b = block_of(count, t, threads);
+    std::size_t c = 0;
+    for (std::size_t i = b.begin; i < b.end; ++i) c += fn(i) ? 1 : 0;
+    partial[static_cast<std::size_t>(t)] = c;
+  });
+  std::size_t c = 0;
+  for (const std::size_t p : partial) c += p;
+  return c;
+}
+
 /// The smallest i in [0, count) with bad(i), or count when there is none: the same answer as a
 /// sequential scan, for any split.
 template <class Fn>
