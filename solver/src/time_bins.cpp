@@ -50,6 +50,19 @@ bool eight_flags_clear(const std::uint8_t* flags) {
   return word == 0;
 }
 
+/// PairList::receiver by value: the owned count and the image table held in the object itself, so
+/// that a loop which stores bytes or ints keeps them in registers.
+struct Receivers {
+  Receivers(const PairList& pairs, std::size_t n_owned)
+      : owned(n_owned), image_owner(pairs.image_owner.empty() ? nullptr : pairs.image_owner.data()) {}
+  std::uint32_t operator()(std::uint32_t p) const {
+    if (p < owned) return p;
+    return image_owner == nullptr ? PairList::kNotAnImage : image_owner[p - owned];
+  }
+  std::size_t owned;
+  const std::uint32_t* image_owner;
+};
+
 /// The coarsest bin whose step base_dt / 2^k does not exceed `allowed`; max_bins when none fits.
 int bin_for(double allowed, double base_dt, int max_bins) {
   int k = 0;
@@ -226,11 +239,7 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
     const std::uint32_t* const second = listed_pairs_.second.data();
     const std::size_t owned = n;
     const int allowed_gap = limit;
-    const std::uint32_t* const image_owner = listed_pairs_.image_owner.empty() ? nullptr : listed_pairs_.image_owner.data();
-    auto receiver = [owned, image_owner](std::uint32_t p) -> std::uint32_t {
-      if (p < owned) return p;
-      return image_owner == nullptr ? PairList::kNotAnImage : image_owner[p - owned];
-    };
+    const Receivers receiver(listed_pairs_, owned);
     const Block block = block_of(pairs, t, threads);
     const std::size_t end = block.end;
     for (std::size_t k = block.begin; k < end; ++k) {
@@ -369,11 +378,7 @@ void Simulation::exchange_pair_impulses() {
     // Locals, not captures: after each byte store (touched) the compiler must reload anything it
     // reaches through a reference.
     const std::size_t owned = n;
-    const std::uint32_t* const image_owner = listed_pairs_.image_owner.empty() ? nullptr : listed_pairs_.image_owner.data();
-    auto receiver = [owned, image_owner](std::uint32_t p) -> std::uint32_t {
-      if (p < owned) return p;
-      return image_owner == nullptr ? PairList::kNotAnImage : image_owner[p - owned];
-    };
+    const Receivers receiver(listed_pairs_, owned);
     const Block block = block_of(pairs, t, threads);
     const std::size_t end = block.end;
     for (std::size_t k = block.begin; k < end; ++k) {
