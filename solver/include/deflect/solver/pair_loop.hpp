@@ -274,15 +274,27 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
     }
     batch.listed_i = batch.i;  // the engine gathers the slots with an active member
     batch.listed_j = batch.j;
-    for (std::size_t k = block.begin; k < block.end; ++k) {
-      const std::uint32_t i = first[k], j = second[k];
-      if (!(active(i) || active(j))) continue;  // no member at a sync point
-      batch.i[batch.count] = i;
-      batch.j[batch.count] = j;
-      batch.k[batch.count] = k;
-      if (++batch.count == Batch::capacity) flush();
+    // Locals, not captures or members: the slots' stores would otherwise make the compiler reload
+    // the list, the flags and the count at every pair of this scan over the whole list.
+    const std::uint32_t* const first_of = first;
+    const std::uint32_t* const second_of = second;
+    const std::uint8_t* const flag = active.flag;
+    const std::size_t end = block.end;
+    std::size_t count = 0;
+    for (std::size_t k = block.begin; k < end; ++k) {
+      const std::uint32_t i = first_of[k], j = second_of[k];
+      if ((flag[i] | flag[j]) == 0) continue;  // no member at a sync point
+      batch.i[count] = i;
+      batch.j[count] = j;
+      batch.k[count] = k;
+      if (++count == Batch::capacity) {
+        batch.count = count;
+        flush();
+        count = 0;
+      }
     }
-    if (batch.count > 0) flush();
+    batch.count = count;
+    if (count > 0) flush();
   });
 }
 
