@@ -10,6 +10,44 @@
 
 namespace deflect::solver {
 
+namespace {
+
+// The half-step kick and the prediction of one state column, element by element over `count`
+// doubles: half += kick * rate, then now = half + predict * rate (clamped at 1 for the damage),
+// the same operations in the same order as a loop over the particles. Raw, unaliased pointers and
+// the step sizes as values let the compiler keep the step sizes in registers and use vector
+// registers; through the captured vectors of a particle loop it reloads them after every store.
+void kick_then_predict(double* __restrict half, double* __restrict now, const double* __restrict rate,
+                       std::size_t count, double kick, double predict) {
+  for (std::size_t k = 0; k < count; ++k) {
+    const double kicked = half[k] + kick * rate[k];
+    half[k] = kicked;
+    now[k] = kicked + predict * rate[k];
+  }
+}
+void kick_then_predict_at_most_1(double* __restrict half, double* __restrict now, const double* __restrict rate,
+                                 std::size_t count, double kick, double predict) {
+  for (std::size_t k = 0; k < count; ++k) {
+    const double kicked = std::min(1.0, half[k] + kick * rate[k]);
+    half[k] = kicked;
+    now[k] = std::min(1.0, kicked + predict * rate[k]);
+  }
+}
+
+/// fn(first, count) for contiguous blocks of [0, n), one per thread (parallel_for's split).
+template <class Fn>
+void on_particle_blocks(std::size_t n, Fn&& fn) {
+  const int threads = threads_for(n, 2048);
+  parallel_region(threads, [&](int t) {
+    const Block b = block_of(n, t, threads);
+    if (b.end > b.begin) fn(b.begin, b.end - b.begin);
+  });
+}
+
+static_assert(sizeof(SymTensor) == 6 * sizeof(double), "a symmetric tensor is six contiguous doubles");
+
+}  // namespace
+
 Simulation::Simulation(MPI_Comm comm, BoundaryBox box, NumericsConfig numerics, std::vector<Material> materials,
                        ParticleStore initial)
     : domain_(comm, box),
@@ -378,18 +416,12 @@ void Simulation::kick_solid_state(double kick_dt, double predict_dt) {
   auto& eps = store_.get<field::VolumetricStrain>();
   auto& eps_half = store_.get<field::VolumetricStrainHalf>();
   const auto& eps_rate = store_.get<field::VolumetricStrainRate>();
-  parallel_for(store_.n_owned(), [&](std::size_t i) {
-    for (int c = 0; c < 6; ++c) {
-      S_half[i][c] = S_half[i][c] + kick_dt * S_rate[i][c];
-      S[i][c] = S_half[i][c] + predict_dt * S_rate[i][c];
-      E_half[i][c] = E_half[i][c] + kick_dt * E_rate[i][c];
-      E[i][c] = E_half[i][c] + predict_dt * E_rate[i][c];
-    }
+  on_particle_blocks(store_.n_owned(), [&](std::size_t first, std::size_t count) {
+    kick_then_predict(S_half[first].data(), S[first].data(), S_rate[first].data(), 6 * count, kick_dt, predict_dt);
+    kick_then_predict(E_half[first].data(), E[first].data(), E_rate[first].data(), 6 * count, kick_dt, predict_dt);
     // Damage never exceeds 1 (s = D^(1/3) <= 1).
-    s_half[i] = std::min(1.0, s_half[i] + kick_dt * s_rate[i]);
-    s[i] = std::min(1.0, s_half[i] + predict_dt * s_rate[i]);
-    eps_half[i] = eps_half[i] + kick_dt * eps_rate[i];
-    eps[i] = eps_half[i] + predict_dt * eps_rate[i];
+    kick_then_predict_at_most_1(&s_half[first], &s[first], &s_rate[first], count, kick_dt, predict_dt);
+    kick_then_predict(&eps_half[first], &eps[first], &eps_rate[first], count, kick_dt, predict_dt);
   });
 }
 
