@@ -91,14 +91,14 @@ struct HalfState {
       if (solids) rho_half = std::max(rho_half, density_floor[store.get<field::MaterialId>()[i]]);
     }
     if (!solids) return;
-    auto& S_half = store.get<field::DeviatoricStressHalf>()[i];
-    auto& E_half = store.get<field::ActivationStrainTensorHalf>()[i];
-    const auto& S_rate = store.get<field::DeviatoricStressRate>()[i];
-    const auto& E_rate = store.get<field::ActivationStrainTensorRate>()[i];
-    for (int c = 0; c < 6; ++c) {
-      S_half[c] = S_half[c] + dt_half * S_rate[c];
-      E_half[c] = E_half[c] + dt_half * E_rate[c];
-    }
+    // Unaliased pointers: the tensors' six components then go through vector registers (the same
+    // operations per component).
+    double* __restrict S_half = store.get<field::DeviatoricStressHalf>()[i].data();
+    double* __restrict E_half = store.get<field::ActivationStrainTensorHalf>()[i].data();
+    const double* __restrict S_rate = store.get<field::DeviatoricStressRate>()[i].data();
+    const double* __restrict E_rate = store.get<field::ActivationStrainTensorRate>()[i].data();
+    for (int c = 0; c < 6; ++c) S_half[c] = S_half[c] + dt_half * S_rate[c];
+    for (int c = 0; c < 6; ++c) E_half[c] = E_half[c] + dt_half * E_rate[c];
     double& s_half = store.get<field::CrackFractionHalf>()[i];
     s_half = std::min(1.0, s_half + dt_half * store.get<field::CrackFractionRate>()[i]);
     store.get<field::VolumetricStrainHalf>()[i] += dt_half * store.get<field::VolumetricStrainRate>()[i];
@@ -119,16 +119,14 @@ struct HalfState {
       store.get<field::Density>()[i] = rho;
     }
     if (!solids) return;
-    auto& S = store.get<field::DeviatoricStress>()[i];
-    auto& E = store.get<field::ActivationStrainTensor>()[i];
-    const auto& S_half = store.get<field::DeviatoricStressHalf>()[i];
-    const auto& E_half = store.get<field::ActivationStrainTensorHalf>()[i];
-    const auto& S_rate = store.get<field::DeviatoricStressRate>()[i];
-    const auto& E_rate = store.get<field::ActivationStrainTensorRate>()[i];
-    for (int c = 0; c < 6; ++c) {
-      S[c] = S_half[c] + dt * S_rate[c];
-      E[c] = E_half[c] + dt * E_rate[c];
-    }
+    double* __restrict S = store.get<field::DeviatoricStress>()[i].data();
+    double* __restrict E = store.get<field::ActivationStrainTensor>()[i].data();
+    const double* __restrict S_half = store.get<field::DeviatoricStressHalf>()[i].data();
+    const double* __restrict E_half = store.get<field::ActivationStrainTensorHalf>()[i].data();
+    const double* __restrict S_rate = store.get<field::DeviatoricStressRate>()[i].data();
+    const double* __restrict E_rate = store.get<field::ActivationStrainTensorRate>()[i].data();
+    for (int c = 0; c < 6; ++c) S[c] = S_half[c] + dt * S_rate[c];
+    for (int c = 0; c < 6; ++c) E[c] = E_half[c] + dt * E_rate[c];
     store.get<field::CrackFraction>()[i] =
         std::min(1.0, store.get<field::CrackFractionHalf>()[i] + dt * store.get<field::CrackFractionRate>()[i]);
     store.get<field::VolumetricStrain>()[i] =
