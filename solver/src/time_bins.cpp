@@ -262,9 +262,10 @@ void Simulation::limit_bins_by_neighbours(std::int64_t now, bool at_base_start) 
     }
   });
   std::vector<std::int32_t>& demanded = bin_demand_[0];
-  for (int t = 1; t < threads; ++t) {
-    const std::vector<std::int32_t>& more = bin_demand_[static_cast<std::size_t>(t)];
-    parallel_for(n, [&](std::size_t i) { demanded[i] = std::max(demanded[i], more[i]); });
+  if (threads > 1) {
+    parallel_for(n, [&](std::size_t i) {
+      for (int t = 1; t < threads; ++t) demanded[i] = std::max(demanded[i], bin_demand_[static_cast<std::size_t>(t)][i]);
+    });
   }
   auto& end = store_.get<field::StepEndTick>();
   const double tick = std::ldexp(base_dt_, -max_bins);

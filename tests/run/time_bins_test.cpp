@@ -121,8 +121,9 @@ TEST_CASE("time bins: a restart from a cadence checkpoint repeats the uninterrup
 // The time-binned step's own passes run on threads: the limiter's pass over the pair list (per-thread
 // demands merged by max, exact), the pair exchange (per-thread impulse sums added in thread order:
 // round-off) and the per-particle passes of the sub-steps. The coarse set-up has 4,810 particles
-// (more than 2,048 a thread) and far more than 8,192 listed pairs, so each of them splits over 2
-// threads. On this set-up the 2-thread history happens to equal the 1-thread one bit for bit.
+// (more than 2,048 a thread) and 228,232 listed pairs at the first sub-step (more than 8,192 a
+// thread), so each of them splits over 2 threads. On this set-up the 2-thread history happens to
+// equal the 1-thread one bit for bit.
 TEST_CASE("time bins: 2 threads repeat bit for bit, agree with 1 thread to round-off and keep momentum",
           "[run][time-bins][threads]") {
   ScratchDirectory scratch;
