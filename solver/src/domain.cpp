@@ -138,15 +138,31 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
   // whenever one particle has a large h (a blast's hot, rarefied centre).
   constexpr double inf = std::numeric_limits<double>::infinity();
   // The 13th entry is the rank's largest reach: it says how many periodic images to try.
-  std::array<double, 13> mine{inf, inf, inf, -inf, -inf, -inf, inf, inf, inf, -inf, -inf, -inf, 0.0};
-  for (std::size_t i = 0; i < n; ++i) {
-    const double reach = kernel_extent * h[i];
-    mine[12] = std::max(mine[12], reach);
-    for (int a = 0; a < 3; ++a) {
-      mine[a] = std::min(mine[a], x[i][a]);
-      mine[3 + a] = std::max(mine[3 + a], x[i][a]);
-      mine[6 + a] = std::min(mine[6 + a], x[i][a] - reach);
-      mine[9 + a] = std::max(mine[9 + a], x[i][a] + reach);
+  // Per-thread boxes over contiguous blocks, merged in thread order (min and max are exact).
+  using Boxes = std::array<double, 13>;
+  constexpr Boxes kEmpty{inf, inf, inf, -inf, -inf, -inf, inf, inf, inf, -inf, -inf, -inf, 0.0};
+  const int box_threads = threads_for(n, 4096);
+  std::vector<Boxes> partial(static_cast<std::size_t>(box_threads), kEmpty);
+  parallel_region(box_threads, [&](int t) {
+    Boxes b = kEmpty;
+    const Block block = block_of(n, t, box_threads);
+    for (std::size_t i = block.begin; i < block.end; ++i) {
+      const double reach = kernel_extent * h[i];
+      b[12] = std::max(b[12], reach);
+      for (int a = 0; a < 3; ++a) {
+        b[a] = std::min(b[a], x[i][a]);
+        b[3 + a] = std::max(b[3 + a], x[i][a]);
+        b[6 + a] = std::min(b[6 + a], x[i][a] - reach);
+        b[9 + a] = std::max(b[9 + a], x[i][a] + reach);
+      }
+    }
+    partial[static_cast<std::size_t>(t)] = b;
+  });
+  Boxes mine = kEmpty;
+  for (const Boxes& b : partial) {
+    for (int a = 0; a < 13; ++a) {
+      const bool lower = (a < 3) || (a >= 6 && a < 9);
+      mine[a] = lower ? std::min(mine[a], b[a]) : std::max(mine[a], b[a]);
     }
   }
   std::vector<double> all(13 * static_cast<std::size_t>(size_));
@@ -509,26 +525,36 @@ void Domain::sort_along_morton_curve(ParticleStore& store) {
   const std::size_t n = store.n_owned();
   const auto& x = store.get<field::Position>();
   const auto& id = store.get<field::GlobalId>();
-  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
-  Vec3 hi = -lo;
-  for (std::size_t i = 0; i < n; ++i) {
-    lo = lo.cwiseMin(x[i]);
-    hi = hi.cwiseMax(x[i]);
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  Vec3 lo, hi;
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = parallel_min(n, [&](std::size_t i) { return x[i][a]; }, inf);
+    hi[a] = -parallel_min(n, [&](std::size_t i) { return -x[i][a]; }, inf);
   }
   const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(1e-300));
   std::vector<std::uint64_t>& key = morton_key_;
   key.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
+  parallel_for(n, [&](std::size_t i) {
     const Vec3 s = ((x[i] - lo).cwiseQuotient(extent) * 2097151.0).cwiseMax(Vec3::Zero());
     key[i] = spread_bits(static_cast<std::uint64_t>(s[0])) | spread_bits(static_cast<std::uint64_t>(s[1])) << 1 |
              spread_bits(static_cast<std::uint64_t>(s[2])) << 2;
-  }
+  });
+  // (key, id) is a strict total order (ids are unique), so the sorted order is unique: each
+  // thread sorts its block, and the blocks are merged pairwise.
+  auto before = [&](std::size_t a, std::size_t b) { return key[a] != key[b] ? key[a] < key[b] : id[a] < id[b]; };
   std::vector<std::size_t>& order = morton_order_;
   order.resize(n);
   std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return key[a] != key[b] ? key[a] < key[b] : id[a] < id[b];
+  const int threads = threads_for(n, 8192);
+  parallel_region(threads, [&](int t) {
+    const Block b = block_of(n, t, threads);
+    std::sort(order.begin() + static_cast<std::ptrdiff_t>(b.begin), order.begin() + static_cast<std::ptrdiff_t>(b.end), before);
   });
+  for (int t = 1; t < threads; ++t) {
+    const auto middle = order.begin() + static_cast<std::ptrdiff_t>(block_of(n, t, threads).begin);
+    const auto end = order.begin() + static_cast<std::ptrdiff_t>(block_of(n, t, threads).end);
+    std::inplace_merge(order.begin(), middle, end, before);
+  }
   store.permute_owned(order);
 }
 

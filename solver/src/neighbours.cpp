@@ -89,36 +89,76 @@ void concatenate(std::span<PairList> parts, PairList& out) {
 void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
                          double kernel_extent) {
   const std::size_t n = x.size();
-  double r_min = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < n; ++i) r_min = std::min(r_min, kernel_extent * h[i]);
+  // Every pass runs on the threads over the same contiguous blocks of particles; the counting
+  // sort's per-thread counts are turned into per-thread cursors, so that each cell's members are
+  // in index order exactly as a serial stable sort leaves them.
+  const int threads = threads_for(n, 2048);
+  const double r_min = parallel_min(n, [&](std::size_t i) { return kernel_extent * h[i]; },
+                                    std::numeric_limits<double>::infinity());
   level_of_.resize(n);
-  // The per-particle passes run on the threads (each writes its own entries); the counting passes
-  // that follow stay serial, in index order.
-  parallel_for(n, [&](std::size_t i) {
+  const double deepest = -parallel_min(n, [&](std::size_t i) {
     // The smallest L with R_min 2^L >= R_i (the loops correct log2's rounding at exact powers).
     const double reach = kernel_extent * h[i];
     int level = std::clamp(static_cast<int>(std::ceil(std::log2(reach / r_min))), 0, 60);
     while (level > 0 && r_min * std::ldexp(1.0, level - 1) >= reach) --level;
     while (level < 60 && r_min * std::ldexp(1.0, level) < reach) ++level;
     level_of_[i] = static_cast<std::uint8_t>(level);
+    return -static_cast<double>(level);
+  }, 0.0);
+  const auto levels = static_cast<std::size_t>(n == 0 ? 0 : deepest + 1);
+  levels_.resize(levels);
+
+  // Each level's and bins' boxes, counts and largest reach: per-thread partials, merged in thread
+  // order (min, max and counts are exact in any order).
+  struct Extent {
+    Vec3 lower = Vec3::Constant(std::numeric_limits<double>::infinity());
+    Vec3 upper = Vec3::Constant(-std::numeric_limits<double>::infinity());
+    std::size_t count = 0;
+    void add(const Vec3& p) {
+      lower = lower.cwiseMin(p);
+      upper = upper.cwiseMax(p);
+      ++count;
+    }
+    void merge(const Extent& o) {
+      lower = lower.cwiseMin(o.lower);
+      upper = upper.cwiseMax(o.upper);
+      count += o.count;
+    }
+  };
+  struct LevelExtent {
+    Extent all, owned, ghosts;
+    double reach_max = 0.0;
+  };
+  std::vector<std::vector<LevelExtent>> partial(static_cast<std::size_t>(threads), std::vector<LevelExtent>(levels));
+  parallel_region(threads, [&](int t) {
+    auto& mine = partial[static_cast<std::size_t>(t)];
+    const Block block = block_of(n, t, threads);
+    for (std::size_t i = block.begin; i < block.end; ++i) {
+      LevelExtent& e = mine[level_of_[i]];
+      e.all.add(x[i]);
+      (i < n_owned ? e.owned : e.ghosts).add(x[i]);
+      e.reach_max = std::max(e.reach_max, kernel_extent * h[i]);
+    }
   });
-  int levels = 0;
-  for (std::size_t i = 0; i < n; ++i) levels = std::max(levels, level_of_[i] + 1);
-  levels_.resize(static_cast<std::size_t>(levels));
-  for (auto& grid : levels_) {
-    grid.count = grid.owned.count = grid.ghosts.count = 0;
-    grid.reach_max = 0.0;
-  }
-  for (std::size_t i = 0; i < n; ++i) {
-    Level& grid = levels_[level_of_[i]];
-    grid.lower = grid.count == 0 ? x[i] : grid.lower.cwiseMin(x[i]);
-    grid.upper = grid.count == 0 ? x[i] : grid.upper.cwiseMax(x[i]);
-    grid.reach_max = std::max(grid.reach_max, kernel_extent * h[i]);
-    ++grid.count;
-    Bins& bins = i < n_owned ? grid.owned : grid.ghosts;
-    bins.lower = bins.count == 0 ? x[i] : bins.lower.cwiseMin(x[i]);
-    bins.upper = bins.count == 0 ? x[i] : bins.upper.cwiseMax(x[i]);
-    ++bins.count;
+  for (std::size_t l = 0; l < levels; ++l) {
+    LevelExtent e = partial[0][l];
+    for (std::size_t t = 1; t < partial.size(); ++t) {
+      e.all.merge(partial[t][l].all);
+      e.owned.merge(partial[t][l].owned);
+      e.ghosts.merge(partial[t][l].ghosts);
+      e.reach_max = std::max(e.reach_max, partial[t][l].reach_max);
+    }
+    Level& grid = levels_[l];
+    grid.lower = e.all.lower;
+    grid.upper = e.all.upper;
+    grid.count = e.all.count;
+    grid.reach_max = e.reach_max;
+    grid.owned.count = e.owned.count;
+    grid.owned.lower = e.owned.lower;
+    grid.owned.upper = e.owned.upper;
+    grid.ghosts.count = e.ghosts.count;
+    grid.ghosts.lower = e.ghosts.lower;
+    grid.ghosts.upper = e.ghosts.upper;
   }
   for (auto& grid : levels_) {
     // Cells of half the level's largest reach: the stencil then reaches two cells each way and
@@ -151,53 +191,81 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, std
     grid.owned.cell_start.assign(cells + 1, 0);
     grid.ghosts.cell_start.assign(grid.ghosts.count == 0 ? 1 : cells + 1, 0);
   }
-  // Stable counting sort of every particle into its level's cells.
+
+  // Stable counting sort of every particle into its level's cells. The cells of all levels' owned
+  // and ghost bins are numbered one after the other (key_base_: the first key of level l's owned
+  // bins at 2 l, of its ghosts at 2 l + 1).
+  key_base_.assign(2 * levels + 1, 0);
+  for (std::size_t l = 0; l < levels; ++l) {
+    key_base_[2 * l + 1] = key_base_[2 * l] + levels_[l].owned.cell_start.size() - 1;
+    key_base_[2 * l + 2] = key_base_[2 * l + 1] + levels_[l].ghosts.cell_start.size() - 1;
+  }
+  const std::size_t keys = key_base_.back();
   cell_of_.resize(n);
   slot_of_.resize(n_owned);
-  parallel_for(n, [&](std::size_t i) {
-    const Level& grid = levels_[level_of_[i]];
-    const auto c = grid.coordinates(x[i]);
-    cell_of_[i] = static_cast<std::uint32_t>(grid.index(c[0], c[1], c[2]));
+  if (cursor_.size() < static_cast<std::size_t>(threads)) cursor_.resize(static_cast<std::size_t>(threads));
+  auto key_of = [&](std::size_t i) { return key_base_[2 * level_of_[i] + (i < n_owned ? 0 : 1)] + cell_of_[i]; };
+  parallel_region(threads, [&](int t) {
+    auto& count = cursor_[static_cast<std::size_t>(t)];
+    count.assign(keys, 0);
+    const Block block = block_of(n, t, threads);
+    for (std::size_t i = block.begin; i < block.end; ++i) {
+      const Level& grid = levels_[level_of_[i]];
+      const auto c = grid.coordinates(x[i]);
+      cell_of_[i] = static_cast<std::uint32_t>(grid.index(c[0], c[1], c[2]));
+      ++count[key_of(i)];
+    }
   });
-  for (std::size_t i = 0; i < n; ++i) {
-    Level& grid = levels_[level_of_[i]];
-    ++(i < n_owned ? grid.owned : grid.ghosts).cell_start[cell_of_[i] + 1];
-  }
-  for (auto& grid : levels_) {
+  // Per key: the threads' counts become their offsets within the cell, the total the cell's size.
+  key_count_.resize(keys);
+  parallel_for(keys, [&](std::size_t key) {
+    std::uint32_t running = 0;
+    for (int t = 0; t < threads; ++t) {
+      std::uint32_t& c = cursor_[static_cast<std::size_t>(t)][key];
+      const std::uint32_t mine = c;
+      c = running;
+      running += mine;
+    }
+    key_count_[key] = running;
+  });
+  for (std::size_t l = 0; l < levels; ++l) {
+    Level& grid = levels_[l];
+    for (int kind = 0; kind < 2; ++kind) {
+      Bins& bins = kind == 0 ? grid.owned : grid.ghosts;
+      auto& start = bins.cell_start;
+      const std::uint32_t* size = key_count_.data() + key_base_[2 * l + static_cast<std::size_t>(kind)];
+      for (std::size_t c = 1; c < start.size(); ++c) start[c] = start[c - 1] + size[c - 1];
+      bins.members.resize(bins.count);
+      bins.x.resize(bins.count);
+      bins.y.resize(bins.count);
+      bins.z.resize(bins.count);
+      bins.reach.resize(bins.count);
+    }
     std::size_t occupied = 0;
-    for (std::size_t c = 1; c < grid.owned.cell_start.size(); ++c) occupied += grid.owned.cell_start[c] != 0;
+    const std::uint32_t* size = key_count_.data() + key_base_[2 * l];
+    for (std::size_t c = 0; c + 1 < grid.owned.cell_start.size(); ++c) occupied += size[c] != 0;
     // Cutting a row to the x range the ball reaches costs a square root per row and saves the
     // candidates at the row's ends: worth it for full cells (the shock tube: ~12 particles a cell),
     // not for sparse ones (impact3d: ~3), where testing a few more candidates 8 at a time is cheaper.
     grid.prune_rows = grid.owned.count > 6 * std::max<std::size_t>(occupied, 1);
-    for (Bins* bins : {&grid.owned, &grid.ghosts}) {
-      auto& start = bins->cell_start;
-      for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
-      bins->members.resize(bins->count);
-      bins->x.resize(bins->count);
-      bins->y.resize(bins->count);
-      bins->z.resize(bins->count);
-      bins->reach.resize(bins->count);
-      bins->fill.assign(start.begin(), start.end());
+  }
+  // Each particle's slot (its cell's start, the earlier threads' members of the cell, then its
+  // own place among this thread's) and its copy into the slot.
+  parallel_region(threads, [&](int t) {
+    auto& cursor = cursor_[static_cast<std::size_t>(t)];
+    const Block block = block_of(n, t, threads);
+    for (std::size_t i = block.begin; i < block.end; ++i) {
+      Level& grid = levels_[level_of_[i]];
+      const bool owned = i < n_owned;
+      Bins& bins = owned ? grid.owned : grid.ghosts;
+      const std::uint32_t slot = bins.cell_start[cell_of_[i]] + cursor[key_of(i)]++;
+      if (owned) slot_of_[i] = slot;
+      bins.members[slot] = static_cast<std::uint32_t>(i);
+      bins.x[slot] = x[i][0];
+      bins.y[slot] = x[i][1];
+      bins.z[slot] = x[i][2];
+      bins.reach[slot] = kernel_extent * h[i];
     }
-  }
-  // The slots in index order (the stable sort), then each particle's copy into its own slot on
-  // the threads.
-  bin_slot_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    Level& grid = levels_[level_of_[i]];
-    bin_slot_[i] = (i < n_owned ? grid.owned : grid.ghosts).fill[cell_of_[i]]++;
-  }
-  parallel_for(n, [&](std::size_t i) {
-    Level& grid = levels_[level_of_[i]];
-    Bins& bins = i < n_owned ? grid.owned : grid.ghosts;
-    const std::uint32_t slot = bin_slot_[i];
-    if (i < n_owned) slot_of_[i] = slot;
-    bins.members[slot] = static_cast<std::uint32_t>(i);
-    bins.x[slot] = x[i][0];
-    bins.y[slot] = x[i][1];
-    bins.z[slot] = x[i][2];
-    bins.reach[slot] = kernel_extent * h[i];
   });
 }
 

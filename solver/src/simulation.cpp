@@ -71,6 +71,7 @@ void Simulation::apply_density_floor(std::vector<double>& density) const {
 }
 
 void Simulation::group_by_material() {
+  if (groups_formed_ && groups_layout_ == store_.owned_layout()) return;
   const auto& material = store_.get<field::MaterialId>();
   // Cleared, not replaced: the groups keep their storage between calls (twice per step).
   material_members_.resize(materials_.size());
@@ -84,6 +85,8 @@ void Simulation::group_by_material() {
     }
     material_members_[id].push_back(static_cast<std::uint32_t>(i));
   }
+  groups_layout_ = store_.owned_layout();
+  groups_formed_ = true;
 }
 
 void Simulation::evaluate_eos() {
@@ -114,10 +117,12 @@ void Simulation::update_material_state(Stage stage) {
 }
 
 void Simulation::select_active_members() {
-  active_members_.assign(materials_.size(), {});
-  for (std::size_t k = 0; k < materials_.size(); ++k)
+  active_members_.resize(materials_.size());  // cleared, not replaced: kept storage
+  for (std::size_t k = 0; k < materials_.size(); ++k) {
+    active_members_[k].clear();
     for (const auto i : material_members_[k])
       if (active_[i]) active_members_[k].push_back(i);
+  }
 }
 
 void Simulation::solid_rates() {
@@ -245,6 +250,7 @@ double Simulation::stable_time_step() const {
 }
 
 void Simulation::initialise() {
+  groups_formed_ = false;  // the store may have been filled since construction
   domain_.balance(store_);  // no bins yet: equal counts
   pair_rebuild_requested_ = true;
   rebalance_due_ = false;
@@ -287,6 +293,7 @@ void Simulation::initialise() {
 }
 
 void Simulation::resume(const ClockState& clock) {
+  groups_formed_ = false;
   domain_.balance(store_, numerics_.time_bins.max_bins > 0);
   // The first evaluation re-partitions (at the drifted positions) and rebuilds, exactly as the
   // uninterrupted run does after writing the checkpoint (request_pair_rebuild()).

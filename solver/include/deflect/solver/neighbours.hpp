@@ -73,7 +73,6 @@ class CellPairSearch {
   struct Bins {
     std::size_t count = 0;
     std::vector<std::uint32_t> cell_start;  // offsets into members, one per cell + 1
-    std::vector<std::uint32_t> fill;        // scratch of the counting sort
     std::vector<std::uint32_t> members;     // particle indices
     std::vector<double> x, y, z;            // [m] their positions
     std::vector<double> reach;              // [m] their extent * h
@@ -117,7 +116,11 @@ class CellPairSearch {
   std::vector<std::uint8_t> level_of_;
   std::vector<std::uint32_t> cell_of_;  // cell index within the particle's level
   std::vector<std::uint32_t> slot_of_;  // position in its level's cell-ordered owned bins (owned only)
-  std::vector<std::uint32_t> bin_slot_;  // bin()'s slot of every particle in its own bins (owned or ghost)
+  // The counting sort's scratch: the first key of each level's owned and ghost cells, the cells'
+  // sizes, and per thread its counts, then its cursors.
+  std::vector<std::size_t> key_base_;
+  std::vector<std::uint32_t> key_count_;
+  std::vector<std::vector<std::uint32_t>> cursor_;
   std::vector<PairList> per_thread_;
   std::vector<std::vector<std::uint32_t>> partners_;  // per thread: one particle's candidates
 };

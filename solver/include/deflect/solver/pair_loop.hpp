@@ -5,11 +5,11 @@
 // owned particles only, and the threads. A sweep supplies a per-particle accumulator type and a
 // pair function; the two-particle physics is a pure function of its own (pair/*.hpp).
 //
-// Threads: the list is cut into one contiguous block per thread; each thread accumulates into a
-// private buffer of accumulators, and the buffers are merged per particle in thread order. No
-// atomics: the sums are a function of the list and the thread count only (the thread count
-// changes only the association of the partial sums, i.e. round-off), and one thread sums in
-// list order exactly.
+// Threads: the list is cut into one contiguous block per thread; each thread sums the particles
+// of its own range in place and the others' into a private buffer, which is merged per particle
+// in thread order (PairAccumulators). No atomics: the sums are a function of the list and the
+// thread count only (the thread count changes only the association of the partial sums, i.e.
+// round-off), and one thread sums in list order exactly.
 #include "deflect/solver/neighbours.hpp"
 #include "deflect/solver/parallel.hpp"
 #include "deflect/solver/particles.hpp"
@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdint>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 namespace deflect::solver {
@@ -77,47 +78,150 @@ struct PairExchange {
   }
 };
 
-/// Per-thread accumulator buffers of one sweep, kept between calls (no allocation per step).
-/// `Acc` is default-constructible to the zero of its reduction and has merge(const Acc&).
+/// Where a lone thread's sums go: every receiver's merged sums.
+template <class Acc>
+struct WholeRoute {
+  static constexpr bool splits = false;
+  Acc* own = nullptr;
+  Acc* operator()(std::uint32_t r) const { return own + r; }
+  bool foreign_receiver(std::uint32_t) const { return false; }
+  void note(const Acc*) const {}
+};
+
+/// Where one of several threads' sums go: the owned particles of its range [lo, lo + width) are
+/// summed in place into the merged sums (no other thread writes them), the others into the
+/// thread's foreign buffer, whose written places are noted for the merge. The receiver itself is
+/// a select; the engines note a batch's foreign places only where the batch has some (a branch
+/// and a store per slot made the batched engine's receiver loop markedly slower).
+template <class Acc>
+struct SplitRoute {
+  static constexpr bool splits = true;
+  Acc* own = nullptr;
+  Acc* foreign = nullptr;
+  std::uint32_t lo = 0, width = 0;
+  std::uint8_t* noted = nullptr;  // per owned particle: 1 where foreign holds a sum
+  Acc* operator()(std::uint32_t r) const { return (r - lo < width ? own : foreign) + r; }
+  /// Whether receiver r (not ReceiverTable::kNone) is summed in the foreign buffer.
+  bool foreign_receiver(std::uint32_t r) const { return r - lo >= width; }
+  /// Notes p if it points into the foreign buffer (nullptr and the thread's own places: nothing).
+  void note(const Acc* p) const {
+    const auto offset = reinterpret_cast<std::uintptr_t>(p) - reinterpret_cast<std::uintptr_t>(foreign);
+    const std::uintptr_t r = offset / sizeof(Acc);
+    if (p != nullptr && offset % sizeof(Acc) == 0 && r < noted_size) noted[r] = 1;
+  }
+  std::size_t noted_size = 0;
+};
+
+/// The accumulators of one sweep, kept between calls (no allocation per step). `Acc` is
+/// default-constructible to the zero of its reduction and has merge(const Acc&), a commutative
+/// per-component sum (or min / max).
+///
+/// With several threads, each thread owns a contiguous range of owned particles (from the first
+/// member at its block's start on): it sums those into their merged accumulators directly and
+/// every other receiver into its foreign buffer; afterwards each thread adds the others' foreign
+/// sums of its range, in thread order, and clears them. Only the range a thread owns is zeroed
+/// and only noted foreign places are merged: before, every thread zeroed, and the merge read, a
+/// whole buffer of every particle per sweep (4.7 MB each for the solid sums of a 37k-particle
+/// run). With two threads the sums are the ones that merge formed (own + other = other + own);
+/// with more, the association of the partial sums differs.
 template <class Acc>
 class PairAccumulators {
  public:
   /// The merged accumulator of owned particle i after for_each_pair.
-  const Acc& operator[](std::size_t i) const { return buffers_[0][i]; }
-  Acc& operator[](std::size_t i) { return buffers_[0][i]; }
+  const Acc& operator[](std::size_t i) const { return merged_[i]; }
+  Acc& operator[](std::size_t i) { return merged_[i]; }
 
-  /// Makes room for `threads` buffers (each thread sizes and zeroes its own).
-  void prepare(int threads) {
-    if (buffers_.size() < static_cast<std::size_t>(threads)) buffers_.resize(static_cast<std::size_t>(threads));
+  /// Makes room for `threads` threads over `n_owned` particles. Between sweeps every foreign
+  /// buffer is zero and nothing is noted.
+  void prepare(int threads, std::size_t n_owned) {
+    if (merged_.size() != n_owned) {
+      merged_.resize(n_owned);
+      foreign_.clear();
+    }
+    while (foreign_.size() < static_cast<std::size_t>(threads)) foreign_.emplace_back();
   }
-  std::vector<Acc>& buffer(int t) { return buffers_[static_cast<std::size_t>(t)]; }
+  /// A lone thread's route: all sums zeroed.
+  WholeRoute<Acc> whole() {
+    std::fill(merged_.begin(), merged_.end(), Acc{});
+    return {merged_.data()};
+  }
+  /// Thread t's route when it owns [lo, hi): its range zeroed.
+  SplitRoute<Acc> split(int t, std::size_t lo, std::size_t hi) {
+    Foreign& f = foreign_[static_cast<std::size_t>(t)];
+    const std::size_t n = merged_.size();
+    if (f.sums.size() != n) {
+      f.sums.assign(n, Acc{});
+      f.noted.assign(n, 0);
+    }
+    std::fill(merged_.begin() + static_cast<std::ptrdiff_t>(lo), merged_.begin() + static_cast<std::ptrdiff_t>(hi), Acc{});
+    SplitRoute<Acc> route;
+    route.own = merged_.data();
+    route.foreign = f.sums.data();
+    route.lo = static_cast<std::uint32_t>(lo);
+    route.width = static_cast<std::uint32_t>(hi - lo);
+    route.noted = f.noted.data();
+    route.noted_size = n;
+    return route;
+  }
+  /// Adds the other threads' noted foreign sums of [lo, hi) to the merged ones, in thread order,
+  /// and clears them (thread t alone touches these places of every buffer now).
+  void merge_range(int t, int threads, std::size_t lo, std::size_t hi) {
+    for (int u = 0; u < threads; ++u) {
+      if (u == t) continue;
+      Foreign& f = foreign_[static_cast<std::size_t>(u)];
+      for (std::size_t r = lo; r < hi; ++r) {
+        if (f.noted[r] == 0) continue;
+        merged_[r].merge(f.sums[r]);
+        f.sums[r] = Acc{};
+        f.noted[r] = 0;
+      }
+    }
+  }
 
  private:
-  std::vector<std::vector<Acc>> buffers_;
+  struct Foreign {
+    std::vector<Acc> sums;
+    std::vector<std::uint8_t> noted;
+  };
+  std::vector<Acc> merged_;
+  std::vector<Foreign> foreign_;
 };
 
-/// What both engines share: the list cut into one block per thread, each thread's buffer zeroed,
-/// body(block, out, seen) run per thread (out: the thread's accumulators, seen: its counts), then
-/// the buffers merged per particle in thread order (deterministic at a fixed thread count) and the
-/// counts totalled.
+/// What both engines share: the list cut into one block per thread, body(block, route, seen) run
+/// per thread (route: where the thread's sums go, seen: its counts), then the threads' foreign
+/// sums merged in thread order (deterministic at a fixed thread count) and the counts totalled.
 template <class Acc, class BlockFn>
-PairCounts for_each_thread_block(std::size_t count, std::size_t n_owned, PairAccumulators<Acc>& acc, BlockFn&& body) {
+PairCounts for_each_thread_block(const PairList& pairs, std::size_t n_owned, PairAccumulators<Acc>& acc,
+                                 BlockFn&& body) {
+  const std::size_t count = pairs.size();
   const int threads = threads_for(count, 8192);
-  acc.prepare(threads);
+  acc.prepare(threads, n_owned);
+  if (threads == 1) {
+    PairCounts seen;
+    body(Block{0, count}, acc.whole(), seen);
+    return seen;
+  }
+  // Thread t owns the particles from the first member at its block's start (along a list grouped
+  // by first member, the blocks' first members do not decrease; for any other list the ranges
+  // are still disjoint, and the sums correct, with more of them foreign).
+  std::vector<std::size_t> range(static_cast<std::size_t>(threads) + 1, n_owned);
+  range[0] = 0;
+  for (int t = 1; t < threads; ++t) {
+    const std::size_t start = block_of(count, t, threads).begin;
+    const std::size_t first = start < count ? std::min<std::size_t>(pairs.first[start], n_owned) : n_owned;
+    range[static_cast<std::size_t>(t)] = std::max(range[static_cast<std::size_t>(t) - 1], first);
+  }
   std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
   parallel_region(threads, [&](int t) {
-    std::vector<Acc>& mine = acc.buffer(t);
-    mine.assign(n_owned, Acc{});
+    const auto u = static_cast<std::size_t>(t);
     PairCounts seen;
-    body(block_of(count, t, threads), mine.data(), seen);
-    counts[static_cast<std::size_t>(t)] = seen;
+    body(block_of(count, t, threads), acc.split(t, range[u], range[u + 1]), seen);
+    counts[u] = seen;
   });
-  if (threads > 1) {
-    parallel_for(n_owned, [&](std::size_t i) {
-      Acc& total = acc.buffer(0)[i];
-      for (int t = 1; t < threads; ++t) total.merge(acc.buffer(t)[i]);
-    });
-  }
+  parallel_region(threads, [&](int t) {
+    const auto u = static_cast<std::size_t>(t);
+    acc.merge_range(t, threads, range[u], range[u + 1]);
+  });
   PairCounts total;
   for (const auto& c : counts) {
     total.pairs += c.pairs;
@@ -141,11 +245,11 @@ struct ReceiverTable {
     });
   }
   std::uint32_t operator()(std::uint32_t p) const { return p < index.size() ? index[p] : kNone; }
-  /// The accumulator of member p's receiver among `out`, or nullptr.
-  template <class Acc>
-  Acc* accumulator(std::uint32_t p, Acc* out) const {
+  /// The accumulator of member p's receiver along `route` (WholeRoute, SplitRoute), or nullptr.
+  template <class Route>
+  auto accumulator(std::uint32_t p, const Route& route) const -> decltype(route(0u)) {
     const std::uint32_t r = (*this)(p);
-    return r == kNone ? nullptr : out + r;
+    return r == kNone ? nullptr : route(r);
   }
 };
 
@@ -163,7 +267,7 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
   const std::uint32_t* second = pairs.second.data();
   ReceiverTable& receivers = thread_scratch<ReceiverTable>();
   receivers.build(pairs, n_owned, active);
-  return for_each_thread_block(pairs.size(), n_owned, acc, [&](Block block, Acc* out, PairCounts& seen) {
+  return for_each_thread_block(pairs, n_owned, acc, [&](Block block, const auto& out, PairCounts& seen) {
     PairGeometry g;
     for (std::size_t k = block.begin; k < block.end; ++k) {
       g.k = k;
@@ -178,6 +282,8 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
       if (g.r2 >= reach * reach) continue;  // outside both supports (the list's skin)
       Acc* acc_i = receivers.accumulator(g.i, out);
       Acc* acc_j = receivers.accumulator(g.j, out);
+      out.note(acc_i);
+      out.note(acc_j);
       ++seen.pairs;
       seen.owned_links += (acc_i != nullptr) + (acc_j != nullptr);
       g.h_ij = 0.5 * (h_i + h_j);
@@ -210,7 +316,7 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
   const std::uint32_t* second = pairs.second.data();
   ReceiverTable& receivers = thread_scratch<ReceiverTable>();
   receivers.build(pairs, n_owned, active);
-  return for_each_thread_block(pairs.size(), n_owned, acc, [&](Block block, Acc* out, PairCounts& seen) {
+  return for_each_thread_block(pairs, n_owned, acc, [&](Block block, const auto& route, PairCounts& seen) {
     Batch batch;  // ~25 kB with the receivers, on this thread's stack, reused for every batch of the block
     Acc* receiver_i[Batch::capacity];
     Acc* receiver_j[Batch::capacity];
@@ -223,9 +329,11 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
       // (the lookup is ReceiverTable's): the batch's stores could alias them for the compiler,
       // which would then keep them in memory, one load and store per slot.
       std::size_t kept = 0, in_reach_count = 0, links = 0;
+      bool foreign_seen = false;
       const std::uint32_t* table = receivers.index.data();
       const std::size_t table_size = receivers.index.size();
       const std::size_t count = batch.count;
+      const auto to = route;  // a local copy: its fields stay in registers
       for (std::size_t s = 0; s < count; ++s) {
         const std::uint32_t p = batch.listed_i[s], q = batch.listed_j[s];
         const std::uint32_t r_i = p < table_size ? table[p] : ReceiverTable::kNone;
@@ -234,9 +342,19 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
         in_reach_count += in_reach;
         links += in_reach * ((r_i != ReceiverTable::kNone) + (r_j != ReceiverTable::kNone));
         batch.keep(s, kept);
-        receiver_i[kept] = r_i == ReceiverTable::kNone ? nullptr : out + r_i;
-        receiver_j[kept] = r_j == ReceiverTable::kNone ? nullptr : out + r_j;
+        receiver_i[kept] = r_i == ReceiverTable::kNone ? nullptr : to(r_i);
+        receiver_j[kept] = r_j == ReceiverTable::kNone ? nullptr : to(r_j);
+        if constexpr (std::decay_t<decltype(to)>::splits) {
+          foreign_seen |= (r_i != ReceiverTable::kNone && to.foreign_receiver(r_i)) |
+                          (r_j != ReceiverTable::kNone && to.foreign_receiver(r_j));
+        }
         kept += batch.in_support[s] != 0;
+      }
+      if (foreign_seen) {
+        for (std::size_t s = 0; s < kept; ++s) {
+          to.note(receiver_i[s]);
+          to.note(receiver_j[s]);
+        }
       }
       seen.pairs += in_reach_count;
       seen.owned_links += links;

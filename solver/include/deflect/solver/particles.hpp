@@ -125,9 +125,13 @@ class FieldStore {
   std::size_t n_owned() const { return n_owned_; }
   std::size_t size() const { return size_; }
   std::size_t n_ghost() const { return size_ - n_owned_; }
+  /// Changes whenever the owned particles may have changed place or number (resize_owned,
+  /// permute_owned): what is derived from their order (material groups) is valid while it holds.
+  std::uint64_t owned_layout() const { return owned_layout_; }
 
   /// Resizes owned storage and drops all ghosts.
   void resize_owned(std::size_t n) {
+    ++owned_layout_;
     n_owned_ = n;
     set_size(n);
   }
@@ -140,6 +144,7 @@ class FieldStore {
 
   /// Reorders the owned particles: new index k takes old index order[k]. Drops ghosts.
   void permute_owned(const std::vector<std::size_t>& order) {
+    ++owned_layout_;
     resize_ghosts(0);
     for_each_field([&](auto tag) {
       using T = typename decltype(tag)::type;
@@ -173,6 +178,7 @@ class FieldStore {
   std::tuple<Column<Fields>...> columns_;
   std::size_t n_owned_ = 0;
   std::size_t size_ = 0;
+  std::uint64_t owned_layout_ = 0;
 };
 
 using ParticleStore = FieldStore<
