@@ -9,7 +9,9 @@
 # read afresh: this script makes COPIES copies of each binary, drops the page cache (as root) and
 # runs every copy of both in turn, ROUNDS times, alternating which binary goes first.
 #
-# Usage: bench/compare_binaries.sh A B [config]    (default config bench/configs/impact3d.json)
+# Usage: bench/compare_binaries.sh A B [config]    (default config bench/configs/impact3d.json;
+#        verify:PROBLEM:CONFIG times `deflect verify PROBLEM --config CONFIG`, e.g.
+#        verify:sedov:bench/configs/sedov_100k.json)
 #   THREADS=1 COPIES=4 ROUNDS=2
 # Prints each run's stepping time (result.json wall_time_s), then per binary the mean and
 # standard deviation over copies x rounds, and the ratio A / B of the means with the load average.
@@ -25,6 +27,13 @@ if [ "$(id -u)" = 0 ] && [ -w /proc/sys/vm/drop_caches ]; then echo 3 > /proc/sy
 echo "== $(date -u '+%Y-%m-%d %H:%M UTC'), $threads thread(s), $copies copies x $rounds rounds, page cache dropped: $dropped, load average: $(cut -d' ' -f1-3 /proc/loadavg)"
 run() {  # binary -> stepping seconds
   rm -rf "$work/out"
+  if [[ "$config" == verify:* ]]; then
+    IFS=: read -r _ problem problem_config <<< "$config"
+    "$1" verify "$problem" --config "$problem_config" --threads "$threads" --json > "$work/log" 2>&1 ||
+      { cat "$work/log" >&2; exit 1; }
+    tail -n 1 "$work/log" | /usr/bin/python3 -c 'import json, sys; print(json.loads(sys.stdin.read())["wall_seconds"])'
+    return
+  fi
   "$1" solve "$config" --out "$work/out" --threads "$threads" > "$work/log" 2>&1 || { cat "$work/log" >&2; exit 1; }
   /usr/bin/python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["wall_time_s"])' "$work/out/result.json"
 }

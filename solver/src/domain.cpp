@@ -103,15 +103,16 @@ std::vector<double> Domain::sum(const std::vector<double>& local) const {
 }
 
 void Domain::wrap_periodic(ParticleStore& store) const {
+  if (!box_.periodic[0] && !box_.periodic[1] && !box_.periodic[2]) return;
   auto& x = store.get<field::Position>();
-  for (std::size_t i = 0; i < store.n_owned(); ++i) {
+  parallel_for(store.n_owned(), [&](std::size_t i) {
     for (int a = 0; a < 3; ++a) {
       if (!box_.periodic[a]) continue;
       const double length = box_.upper[a] - box_.lower[a];
       while (x[i][a] < box_.lower[a]) x[i][a] += length;
       while (x[i][a] >= box_.upper[a]) x[i][a] -= length;
     }
-  }
+  });
 }
 
 std::vector<Domain::FieldCopier> Domain::field_copiers(unsigned with_role, unsigned without_role) {

@@ -187,9 +187,12 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, std
     // Two particles of the level less than reach_max apart are at most `span` cells apart per axis.
     grid.span = 1;
     while (grid.span * grid.cell < grid.reach_max) ++grid.span;
+    // Sized only: the counting sort below writes every entry (zeroing ~8 cells per particle was a
+    // serial pass of its own at every rebuild).
     const std::size_t cells = static_cast<std::size_t>(grid.dims[0]) * grid.dims[1] * grid.dims[2];
-    grid.owned.cell_start.assign(cells + 1, 0);
-    grid.ghosts.cell_start.assign(grid.ghosts.count == 0 ? 1 : cells + 1, 0);
+    grid.owned.cell_start.resize(cells + 1);
+    grid.ghosts.cell_start.resize(grid.ghosts.count == 0 ? 1 : cells + 1);
+    grid.owned.cell_start[0] = grid.ghosts.cell_start[0] = 0;
   }
 
   // Stable counting sort of every particle into its level's cells. The cells of all levels' owned

@@ -84,15 +84,11 @@ struct WholeRoute {
   static constexpr bool splits = false;
   Acc* own = nullptr;
   Acc* operator()(std::uint32_t r) const { return own + r; }
-  bool foreign_receiver(std::uint32_t) const { return false; }
-  void note(const Acc*) const {}
 };
 
 /// Where one of several threads' sums go: the owned particles of its range [lo, lo + width) are
 /// summed in place into the merged sums (no other thread writes them), the others into the
-/// thread's foreign buffer, whose written places are noted for the merge. The receiver itself is
-/// a select; the engines note a batch's foreign places only where the batch has some (a branch
-/// and a store per slot made the batched engine's receiver loop markedly slower).
+/// thread's foreign buffer, whose written places are noted for the merge.
 template <class Acc>
 struct SplitRoute {
   static constexpr bool splits = true;
@@ -100,30 +96,47 @@ struct SplitRoute {
   Acc* foreign = nullptr;
   std::uint32_t lo = 0, width = 0;
   std::uint8_t* noted = nullptr;  // per owned particle: 1 where foreign holds a sum
-  Acc* operator()(std::uint32_t r) const { return (r - lo < width ? own : foreign) + r; }
-  /// Whether receiver r (not ReceiverTable::kNone) is summed in the foreign buffer.
-  bool foreign_receiver(std::uint32_t r) const { return r - lo >= width; }
-  /// Notes p if it points into the foreign buffer (nullptr and the thread's own places: nothing).
-  void note(const Acc* p) const {
-    const auto offset = reinterpret_cast<std::uintptr_t>(p) - reinterpret_cast<std::uintptr_t>(foreign);
-    const std::uintptr_t r = offset / sizeof(Acc);
-    if (p != nullptr && offset % sizeof(Acc) == 0 && r < noted_size) noted[r] = 1;
+  Acc* operator()(std::uint32_t r) const {
+    if (r - lo < width) return own + r;
+    noted[r] = 1;
+    return foreign + r;
   }
-  std::size_t noted_size = 0;
+  /// Whether some member of `count` listed pairs lies outside the range. A receiver outside it
+  /// comes only from such a member (an owned member is its own receiver; a ghost's is its image
+  /// owner or nobody), so a batch without one is summed as a lone thread sums. One pass over the
+  /// batch's indices, in vector registers: a select and a note per slot in the receiver loop
+  /// made the batched sweeps 25 % slower.
+  bool may_leave(const std::uint32_t* first, const std::uint32_t* second, std::size_t count) const {
+    std::uint32_t outside = 0;
+#pragma omp simd reduction(| : outside)
+    for (std::size_t s = 0; s < count; ++s)
+      outside |= static_cast<std::uint32_t>(first[s] - lo >= width) | static_cast<std::uint32_t>(second[s] - lo >= width);
+    return outside != 0;
+  }
+  /// Sends each of `count` receivers (own + r, or nullptr) outside the range to the foreign buffer.
+  void reroute(Acc** receivers, std::size_t count) const {
+    for (std::size_t s = 0; s < count; ++s) {
+      if (receivers[s] == nullptr) continue;
+      const auto r = static_cast<std::uint32_t>(receivers[s] - own);
+      if (r - lo < width) continue;
+      receivers[s] = foreign + r;
+      noted[r] = 1;
+    }
+  }
 };
 
 /// The accumulators of one sweep, kept between calls (no allocation per step). `Acc` is
 /// default-constructible to the zero of its reduction and has merge(const Acc&), a commutative
 /// per-component sum (or min / max).
 ///
-/// With several threads, each thread owns a contiguous range of owned particles (from the first
+/// With several threads and large sums (kSplitSums), each thread owns a contiguous range of owned particles (from the first
 /// member at its block's start on): it sums those into their merged accumulators directly and
 /// every other receiver into its foreign buffer; afterwards each thread adds the others' foreign
 /// sums of its range, in thread order, and clears them. Only the range a thread owns is zeroed
 /// and only noted foreign places are merged: before, every thread zeroed, and the merge read, a
 /// whole buffer of every particle per sweep (4.7 MB each for the solid sums of a 37k-particle
 /// run). With two threads the sums are the ones that merge formed (own + other = other + own);
-/// with more, the association of the partial sums differs.
+/// with more, the association of the partial sums differs. Small sums keep the whole buffers.
 template <class Acc>
 class PairAccumulators {
  public:
@@ -160,8 +173,19 @@ class PairAccumulators {
     route.lo = static_cast<std::uint32_t>(lo);
     route.width = static_cast<std::uint32_t>(hi - lo);
     route.noted = f.noted.data();
-    route.noted_size = n;
     return route;
+  }
+  /// Thread t's own whole buffer (thread 0's is the merged sums), zeroed: the scheme for small
+  /// accumulators (kSplitSums).
+  WholeRoute<Acc> whole_buffer(int t) {
+    if (t == 0) return whole();
+    std::vector<Acc>& mine = foreign_[static_cast<std::size_t>(t)].sums;
+    mine.assign(merged_.size(), Acc{});
+    return {mine.data()};
+  }
+  /// Adds threads 1 .. threads-1's whole buffers into particle i's merged sums, in thread order.
+  void merge_whole(std::size_t i, int threads) {
+    for (int t = 1; t < threads; ++t) merged_[i].merge(foreign_[static_cast<std::size_t>(t)].sums[i]);
   }
   /// Adds the other threads' noted foreign sums of [lo, hi) to the merged ones, in thread order,
   /// and clears them (thread t alone touches these places of every buffer now).
@@ -187,6 +211,15 @@ class PairAccumulators {
   std::vector<Foreign> foreign_;
 };
 
+/// Whether a sweep's threads split the particles into owned ranges (PairAccumulators) or each sum
+/// into a whole buffer of every particle, merged per particle afterwards. The split saves zeroing
+/// and merging whole buffers, which pays for large sums: 2 threads on impact3d (128-byte solid
+/// sums) gained 1 %. For small ones the check of each batch's members for a receiver outside the
+/// range costs more than it saves: 2 threads on the 10^5-particle Sedov blast (8- and 48-byte
+/// density and gas sums) were 4-8 % slower.
+template <class Acc>
+inline constexpr bool kSplitSums = sizeof(Acc) >= 96;
+
 /// What both engines share: the list cut into one block per thread, body(block, route, seen) run
 /// per thread (route: where the thread's sums go, seen: its counts), then the threads' foreign
 /// sums merged in thread order (deterministic at a fixed thread count) and the counts totalled.
@@ -201,33 +234,49 @@ PairCounts for_each_thread_block(const PairList& pairs, std::size_t n_owned, Pai
     body(Block{0, count}, acc.whole(), seen);
     return seen;
   }
-  // Thread t owns the particles from the first member at its block's start (along a list grouped
-  // by first member, the blocks' first members do not decrease; for any other list the ranges
-  // are still disjoint, and the sums correct, with more of them foreign).
-  std::vector<std::size_t> range(static_cast<std::size_t>(threads) + 1, n_owned);
-  range[0] = 0;
-  for (int t = 1; t < threads; ++t) {
-    const std::size_t start = block_of(count, t, threads).begin;
-    const std::size_t first = start < count ? std::min<std::size_t>(pairs.first[start], n_owned) : n_owned;
-    range[static_cast<std::size_t>(t)] = std::max(range[static_cast<std::size_t>(t) - 1], first);
+  if constexpr (!kSplitSums<Acc>) {
+    std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
+    parallel_region(threads, [&](int t) {
+      PairCounts seen;
+      body(block_of(count, t, threads), acc.whole_buffer(t), seen);
+      counts[static_cast<std::size_t>(t)] = seen;
+    });
+    parallel_for(n_owned, [&](std::size_t i) { acc.merge_whole(i, threads); });
+    PairCounts total;
+    for (const auto& c : counts) {
+      total.pairs += c.pairs;
+      total.owned_links += c.owned_links;
+    }
+    return total;
+  } else {
+    // Thread t owns the particles from the first member at its block's start (along a list grouped
+    // by first member, the blocks' first members do not decrease; for any other list the ranges
+    // are still disjoint, and the sums correct, with more of them foreign).
+    std::vector<std::size_t> range(static_cast<std::size_t>(threads) + 1, n_owned);
+    range[0] = 0;
+    for (int t = 1; t < threads; ++t) {
+      const std::size_t start = block_of(count, t, threads).begin;
+      const std::size_t first = start < count ? std::min<std::size_t>(pairs.first[start], n_owned) : n_owned;
+      range[static_cast<std::size_t>(t)] = std::max(range[static_cast<std::size_t>(t) - 1], first);
+    }
+    std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
+    parallel_region(threads, [&](int t) {
+      const auto u = static_cast<std::size_t>(t);
+      PairCounts seen;
+      body(block_of(count, t, threads), acc.split(t, range[u], range[u + 1]), seen);
+      counts[u] = seen;
+    });
+    parallel_region(threads, [&](int t) {
+      const auto u = static_cast<std::size_t>(t);
+      acc.merge_range(t, threads, range[u], range[u + 1]);
+    });
+    PairCounts total;
+    for (const auto& c : counts) {
+      total.pairs += c.pairs;
+      total.owned_links += c.owned_links;
+    }
+    return total;
   }
-  std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
-  parallel_region(threads, [&](int t) {
-    const auto u = static_cast<std::size_t>(t);
-    PairCounts seen;
-    body(block_of(count, t, threads), acc.split(t, range[u], range[u + 1]), seen);
-    counts[u] = seen;
-  });
-  parallel_region(threads, [&](int t) {
-    const auto u = static_cast<std::size_t>(t);
-    acc.merge_range(t, threads, range[u], range[u + 1]);
-  });
-  PairCounts total;
-  for (const auto& c : counts) {
-    total.pairs += c.pairs;
-    total.owned_links += c.owned_links;
-  }
-  return total;
 }
 
 /// Per list member, the owned particle that receives its side of a pair: the particle itself if
@@ -282,8 +331,6 @@ PairCounts for_each_pair(const PairList& pairs, std::span<const Vec3> x, std::sp
       if (g.r2 >= reach * reach) continue;  // outside both supports (the list's skin)
       Acc* acc_i = receivers.accumulator(g.i, out);
       Acc* acc_j = receivers.accumulator(g.j, out);
-      out.note(acc_i);
-      out.note(acc_j);
       ++seen.pairs;
       seen.owned_links += (acc_i != nullptr) + (acc_j != nullptr);
       g.h_ij = 0.5 * (h_i + h_j);
@@ -329,11 +376,13 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
       // (the lookup is ReceiverTable's): the batch's stores could alias them for the compiler,
       // which would then keep them in memory, one load and store per slot.
       std::size_t kept = 0, in_reach_count = 0, links = 0;
-      bool foreign_seen = false;
+      Acc* const own = route.own;
+      bool reroute = false;
+      if constexpr (std::decay_t<decltype(route)>::splits)
+        reroute = route.may_leave(batch.listed_i, batch.listed_j, batch.count);
       const std::uint32_t* table = receivers.index.data();
       const std::size_t table_size = receivers.index.size();
       const std::size_t count = batch.count;
-      const auto to = route;  // a local copy: its fields stay in registers
       for (std::size_t s = 0; s < count; ++s) {
         const std::uint32_t p = batch.listed_i[s], q = batch.listed_j[s];
         const std::uint32_t r_i = p < table_size ? table[p] : ReceiverTable::kNone;
@@ -342,18 +391,14 @@ PairCounts for_each_pair_batched(const PairList& pairs, std::size_t n_owned, Pai
         in_reach_count += in_reach;
         links += in_reach * ((r_i != ReceiverTable::kNone) + (r_j != ReceiverTable::kNone));
         batch.keep(s, kept);
-        receiver_i[kept] = r_i == ReceiverTable::kNone ? nullptr : to(r_i);
-        receiver_j[kept] = r_j == ReceiverTable::kNone ? nullptr : to(r_j);
-        if constexpr (std::decay_t<decltype(to)>::splits) {
-          foreign_seen |= (r_i != ReceiverTable::kNone && to.foreign_receiver(r_i)) |
-                          (r_j != ReceiverTable::kNone && to.foreign_receiver(r_j));
-        }
+        receiver_i[kept] = r_i == ReceiverTable::kNone ? nullptr : own + r_i;
+        receiver_j[kept] = r_j == ReceiverTable::kNone ? nullptr : own + r_j;
         kept += batch.in_support[s] != 0;
       }
-      if (foreign_seen) {
-        for (std::size_t s = 0; s < kept; ++s) {
-          to.note(receiver_i[s]);
-          to.note(receiver_j[s]);
+      if constexpr (std::decay_t<decltype(route)>::splits) {
+        if (reroute) {
+          route.reroute(receiver_i, kept);
+          route.reroute(receiver_j, kept);
         }
       }
       seen.pairs += in_reach_count;
