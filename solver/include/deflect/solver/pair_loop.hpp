@@ -104,8 +104,8 @@ struct SplitRoute {
   /// Whether some member of `count` listed pairs lies outside the range. A receiver outside it
   /// comes only from such a member (an owned member is its own receiver; a ghost's is its image
   /// owner or nobody), so a batch without one is summed as a lone thread sums. One pass over the
-  /// batch's indices, in vector registers: a select and a note per slot in the receiver loop
-  /// made the batched sweeps 25 % slower.
+  /// batch's indices, in vector registers: with a select and a note per slot instead, the
+  /// receiver loop of the batched gas and density sweeps took 14-23 % more samples (perf, Sedov).
   bool may_leave(const std::uint32_t* first, const std::uint32_t* second, std::size_t count) const {
     std::uint32_t outside = 0;
 #pragma omp simd reduction(| : outside)
