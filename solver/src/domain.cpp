@@ -9,6 +9,7 @@
 #include <numeric>
 #include <span>
 #include <stdexcept>
+#include <utility>
 
 namespace deflect::solver {
 
@@ -139,33 +140,25 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
   // whenever one particle has a large h (a blast's hot, rarefied centre).
   constexpr double inf = std::numeric_limits<double>::infinity();
   // The 13th entry is the rank's largest reach: it says how many periodic images to try.
-  // Per-thread boxes over contiguous blocks, merged in thread order (min and max are exact).
+  // Entries 0-2 and 6-8 are minima, 3-5, 9-11 and 12 maxima: exact in any order, so the threads'
+  // boxes merge to the serial ones.
   using Boxes = std::array<double, 13>;
-  constexpr Boxes kEmpty{inf, inf, inf, -inf, -inf, -inf, inf, inf, inf, -inf, -inf, -inf, 0.0};
-  const int box_threads = threads_for(n, 4096);
-  std::vector<Boxes> partial(static_cast<std::size_t>(box_threads), kEmpty);
-  parallel_region(box_threads, [&](int t) {
-    Boxes b = kEmpty;
-    const Block block = block_of(n, t, box_threads);
-    for (std::size_t i = block.begin; i < block.end; ++i) {
-      const double reach = kernel_extent * h[i];
-      b[12] = std::max(b[12], reach);
-      for (int a = 0; a < 3; ++a) {
-        b[a] = std::min(b[a], x[i][a]);
-        b[3 + a] = std::max(b[3 + a], x[i][a]);
-        b[6 + a] = std::min(b[6 + a], x[i][a] - reach);
-        b[9 + a] = std::max(b[9 + a], x[i][a] + reach);
-      }
-    }
-    partial[static_cast<std::size_t>(t)] = b;
-  });
-  Boxes mine = kEmpty;
-  for (const Boxes& b : partial) {
-    for (int a = 0; a < 13; ++a) {
-      const bool lower = (a < 3) || (a >= 6 && a < 9);
-      mine[a] = lower ? std::min(mine[a], b[a]) : std::max(mine[a], b[a]);
-    }
-  }
+  auto is_lower = [](int a) { return a < 3 || (a >= 6 && a < 9); };
+  const Boxes mine = parallel_reduce(
+      n, Boxes{inf, inf, inf, -inf, -inf, -inf, inf, inf, inf, -inf, -inf, -inf, 0.0},
+      [&](std::size_t i, Boxes& b) {
+        const double reach = kernel_extent * h[i];
+        b[12] = std::max(b[12], reach);
+        for (int a = 0; a < 3; ++a) {
+          b[a] = std::min(b[a], x[i][a]);
+          b[3 + a] = std::max(b[3 + a], x[i][a]);
+          b[6 + a] = std::min(b[6 + a], x[i][a] - reach);
+          b[9 + a] = std::max(b[9 + a], x[i][a] + reach);
+        }
+      },
+      [&](Boxes& total, const Boxes& b) {
+        for (int a = 0; a < 13; ++a) total[a] = is_lower(a) ? std::min(total[a], b[a]) : std::max(total[a], b[a]);
+      });
   std::vector<double> all(13 * static_cast<std::size_t>(size_));
   MPI_Allgather(mine.data(), 13, MPI_DOUBLE, all.data(), 13, MPI_DOUBLE, comm_);
   double largest_reach = 0.0;
@@ -526,12 +519,18 @@ void Domain::sort_along_morton_curve(ParticleStore& store) {
   const std::size_t n = store.n_owned();
   const auto& x = store.get<field::Position>();
   const auto& id = store.get<field::GlobalId>();
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  Vec3 lo, hi;
-  for (int a = 0; a < 3; ++a) {
-    lo[a] = parallel_min(n, [&](std::size_t i) { return x[i][a]; }, inf);
-    hi[a] = -parallel_min(n, [&](std::size_t i) { return -x[i][a]; }, inf);
-  }
+  using Box = std::pair<Vec3, Vec3>;  // lower, upper corner
+  const Vec3 inf = Vec3::Constant(std::numeric_limits<double>::infinity());
+  const auto [lo, hi] = parallel_reduce(
+      n, Box{inf, -inf},
+      [&](std::size_t i, Box& b) {
+        b.first = b.first.cwiseMin(x[i]);
+        b.second = b.second.cwiseMax(x[i]);
+      },
+      [](Box& total, const Box& b) {
+        total.first = total.first.cwiseMin(b.first);
+        total.second = total.second.cwiseMax(b.second);
+      });
   const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(1e-300));
   std::vector<std::uint64_t>& key = morton_key_;
   key.resize(n);

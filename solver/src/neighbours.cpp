@@ -128,26 +128,27 @@ void CellPairSearch::bin(std::span<const Vec3> x, std::span<const double> h, std
   struct LevelExtent {
     Extent all, owned, ghosts;
     double reach_max = 0.0;
+    void merge(const LevelExtent& o) {
+      all.merge(o.all);
+      owned.merge(o.owned);
+      ghosts.merge(o.ghosts);
+      reach_max = std::max(reach_max, o.reach_max);
+    }
   };
-  std::vector<std::vector<LevelExtent>> partial(static_cast<std::size_t>(threads), std::vector<LevelExtent>(levels));
-  parallel_region(threads, [&](int t) {
-    auto& mine = partial[static_cast<std::size_t>(t)];
-    const Block block = block_of(n, t, threads);
-    for (std::size_t i = block.begin; i < block.end; ++i) {
-      LevelExtent& e = mine[level_of_[i]];
-      e.all.add(x[i]);
-      (i < n_owned ? e.owned : e.ghosts).add(x[i]);
-      e.reach_max = std::max(e.reach_max, kernel_extent * h[i]);
-    }
-  });
+  const std::vector<LevelExtent> extents = parallel_reduce(
+      n, std::vector<LevelExtent>(levels),
+      [&](std::size_t i, std::vector<LevelExtent>& mine) {
+        LevelExtent& e = mine[level_of_[i]];
+        e.all.add(x[i]);
+        (i < n_owned ? e.owned : e.ghosts).add(x[i]);
+        e.reach_max = std::max(e.reach_max, kernel_extent * h[i]);
+      },
+      [](std::vector<LevelExtent>& total, const std::vector<LevelExtent>& part) {
+        for (std::size_t l = 0; l < total.size(); ++l) total[l].merge(part[l]);
+      },
+      2048);
   for (std::size_t l = 0; l < levels; ++l) {
-    LevelExtent e = partial[0][l];
-    for (std::size_t t = 1; t < partial.size(); ++t) {
-      e.all.merge(partial[t][l].all);
-      e.owned.merge(partial[t][l].owned);
-      e.ghosts.merge(partial[t][l].ghosts);
-      e.reach_max = std::max(e.reach_max, partial[t][l].reach_max);
-    }
+    const LevelExtent& e = extents[l];
     Level& grid = levels_[l];
     grid.lower = e.all.lower;
     grid.upper = e.all.upper;

@@ -71,7 +71,7 @@ void Simulation::apply_density_floor(std::vector<double>& density) const {
 }
 
 void Simulation::group_by_material() {
-  if (groups_formed_ && groups_layout_ == store_.owned_layout()) return;
+  if (groups_layout_ == store_.owned_layout()) return;
   const auto& material = store_.get<field::MaterialId>();
   // Cleared, not replaced: the groups keep their storage between calls (twice per step).
   material_members_.resize(materials_.size());
@@ -86,7 +86,6 @@ void Simulation::group_by_material() {
     material_members_[id].push_back(static_cast<std::uint32_t>(i));
   }
   groups_layout_ = store_.owned_layout();
-  groups_formed_ = true;
 }
 
 void Simulation::evaluate_eos() {
@@ -250,7 +249,7 @@ double Simulation::stable_time_step() const {
 }
 
 void Simulation::initialise() {
-  groups_formed_ = false;  // the store may have been filled since construction
+  groups_layout_.reset();  // the store may have been filled since construction
   domain_.balance(store_);  // no bins yet: equal counts
   pair_rebuild_requested_ = true;
   rebalance_due_ = false;
@@ -293,7 +292,7 @@ void Simulation::initialise() {
 }
 
 void Simulation::resume(const ClockState& clock) {
-  groups_formed_ = false;
+  groups_layout_.reset();
   domain_.balance(store_, numerics_.time_bins.max_bins > 0);
   // The first evaluation re-partitions (at the drifted positions) and rebuilds, exactly as the
   // uninterrupted run does after writing the checkpoint (request_pair_rebuild()).

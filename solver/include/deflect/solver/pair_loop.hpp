@@ -213,8 +213,9 @@ class PairAccumulators {
 
 /// Whether a sweep's threads split the particles into owned ranges (PairAccumulators) or each sum
 /// into a whole buffer of every particle, merged per particle afterwards. The split saves zeroing
-/// and merging whole buffers, which pays for large sums: 2 threads on impact3d (128-byte solid
-/// sums) gained 1 %. For small ones the check of each batch's members for a receiver outside the
+/// and merging whole buffers, which pays for large sums: impact3d on 2 threads (128-byte solid
+/// sums) took 0.949 of the whole-buffer scheme's time (bench/compare_binaries.sh, 4 copies x 2).
+/// For small ones the check of each batch's members for a receiver outside the
 /// range costs more than it saves: 2 threads on the 10^5-particle Sedov blast (8- and 48-byte
 /// density and gas sums) were 4-8 % slower.
 template <class Acc>
@@ -234,20 +235,14 @@ PairCounts for_each_thread_block(const PairList& pairs, std::size_t n_owned, Pai
     body(Block{0, count}, acc.whole(), seen);
     return seen;
   }
+  std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
   if constexpr (!kSplitSums<Acc>) {
-    std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
     parallel_region(threads, [&](int t) {
-      PairCounts seen;
+      PairCounts seen;  // a local: the threads' counts share a cache line
       body(block_of(count, t, threads), acc.whole_buffer(t), seen);
       counts[static_cast<std::size_t>(t)] = seen;
     });
     parallel_for(n_owned, [&](std::size_t i) { acc.merge_whole(i, threads); });
-    PairCounts total;
-    for (const auto& c : counts) {
-      total.pairs += c.pairs;
-      total.owned_links += c.owned_links;
-    }
-    return total;
   } else {
     // Thread t owns the particles from the first member at its block's start (along a list grouped
     // by first member, the blocks' first members do not decrease; for any other list the ranges
@@ -259,7 +254,6 @@ PairCounts for_each_thread_block(const PairList& pairs, std::size_t n_owned, Pai
       const std::size_t first = start < count ? std::min<std::size_t>(pairs.first[start], n_owned) : n_owned;
       range[static_cast<std::size_t>(t)] = std::max(range[static_cast<std::size_t>(t) - 1], first);
     }
-    std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
     parallel_region(threads, [&](int t) {
       const auto u = static_cast<std::size_t>(t);
       PairCounts seen;
@@ -270,13 +264,13 @@ PairCounts for_each_thread_block(const PairList& pairs, std::size_t n_owned, Pai
       const auto u = static_cast<std::size_t>(t);
       acc.merge_range(t, threads, range[u], range[u + 1]);
     });
-    PairCounts total;
-    for (const auto& c : counts) {
-      total.pairs += c.pairs;
-      total.owned_links += c.owned_links;
-    }
-    return total;
   }
+  PairCounts total;
+  for (const auto& c : counts) {
+    total.pairs += c.pairs;
+    total.owned_links += c.owned_links;
+  }
+  return total;
 }
 
 /// Per list member, the owned particle that receives its side of a pair: the particle itself if

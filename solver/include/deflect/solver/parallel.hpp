@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #ifdef _OPENMP
@@ -91,38 +92,41 @@ void parallel_blocks(std::span<const std::uint32_t> members, Fn&& fn, std::size_
   });
 }
 
+/// fold(i, partial) for every i in [0, count), each thread over its contiguous block into its own
+/// copy of `identity`; then merge(total, partial) over the threads' partials in thread order,
+/// starting from `identity`. Deterministic at a fixed thread count, and the same for any split
+/// where merge is exact (min, max, integer counts).
+template <class T, class Fold, class Merge>
+T parallel_reduce(std::size_t count, const T& identity, Fold&& fold, Merge&& merge, std::size_t grain = 4096) {
+  const int threads = threads_for(count, grain);
+  std::vector<T> partial(static_cast<std::size_t>(threads), identity);
+  parallel_region(threads, [&](int t) {
+    T mine = identity;  // a local, not partial[t]: the threads' partials share cache lines
+    const Block b = block_of(count, t, threads);
+    for (std::size_t i = b.begin; i < b.end; ++i) fold(i, mine);
+    partial[static_cast<std::size_t>(t)] = std::move(mine);
+  });
+  T total = identity;
+  for (const T& p : partial) merge(total, p);
+  return total;
+}
+
 /// min over i in [0, count) of value(i), or `none` for count = 0. Exact for any split (min is
 /// associative without round-off).
 template <class Fn>
 double parallel_min(std::size_t count, Fn&& value, double none, std::size_t grain = 4096) {
-  const int threads = threads_for(count, grain);
-  std::vector<double> partial(static_cast<std::size_t>(threads), none);
-  parallel_region(threads, [&](int t) {
-    const Block b = block_of(count, t, threads);
-    double m = none;
-    for (std::size_t i = b.begin; i < b.end; ++i) m = std::min(m, value(i));
-    partial[static_cast<std::size_t>(t)] = m;
-  });
-  double m = none;
-  for (const double p : partial) m = std::min(m, p);
-  return m;
+  return parallel_reduce(
+      count, none, [&](std::size_t i, double& m) { m = std::min(m, value(i)); },
+      [](double& m, double p) { m = std::min(m, p); }, grain);
 }
 
 /// The number of i in [0, count) for which fn(i) (which may also do element-wise work) is true.
 /// Exact for any split.
 template <class Fn>
 std::size_t parallel_count(std::size_t count, Fn&& fn, std::size_t grain = 4096) {
-  const int threads = threads_for(count, grain);
-  std::vector<std::size_t> partial(static_cast<std::size_t>(threads), 0);
-  parallel_region(threads, [&](int t) {
-    const Block b = block_of(count, t, threads);
-    std::size_t c = 0;
-    for (std::size_t i = b.begin; i < b.end; ++i) c += fn(i) ? 1 : 0;
-    partial[static_cast<std::size_t>(t)] = c;
-  });
-  std::size_t c = 0;
-  for (const std::size_t p : partial) c += p;
-  return c;
+  return parallel_reduce(
+      count, std::size_t{0}, [&](std::size_t i, std::size_t& c) { c += fn(i) ? 1 : 0; },
+      [](std::size_t& c, std::size_t p) { c += p; }, grain);
 }
 
 /// The smallest i in [0, count) with bad(i), or count when there is none: the same answer as a

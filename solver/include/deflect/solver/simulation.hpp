@@ -12,6 +12,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -145,10 +146,9 @@ class Simulation {
   Kernel kernel_;
   std::vector<Material> materials_;
   std::vector<std::vector<std::uint32_t>> material_members_;
-  // The store's owned_layout() the groups were formed at: a particle's material never changes,
-  // so the groups hold until the owned particles are re-ordered or migrate.
-  std::uint64_t groups_layout_ = 0;
-  bool groups_formed_ = false;
+  // The store's owned_layout() the groups were formed at (none: not formed). A particle's material
+  // never changes, so the groups hold until the owned particles are re-ordered or migrate.
+  std::optional<std::uint64_t> groups_layout_;
   bool has_solids_ = false;
   std::vector<double> density_floor_;  // [kg/m^3] per material (0: none)
   void apply_density_floor(std::vector<double>& density) const;
