@@ -217,7 +217,7 @@ class PairAccumulators {
 /// sums) took 0.949 of the whole-buffer scheme's time (bench/compare_binaries.sh, 4 copies x 2).
 /// For small ones the check of each batch's members for a receiver outside the
 /// range costs more than it saves: 2 threads on the 10^5-particle Sedov blast (8- and 48-byte
-/// density and gas sums) were 4-8 % slower.
+/// density and gas sums) were 3.6-8 % slower in three builds.
 template <class Acc>
 inline constexpr bool kSplitSums = sizeof(Acc) >= 96;
 
