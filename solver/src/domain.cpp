@@ -125,7 +125,7 @@ std::vector<Domain::FieldCopier> Domain::field_copiers(unsigned with_role, unsig
   return copiers;
 }
 
-void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
+void Domain::build_ghosts(ParticleStore& store, double kernel_extent, unsigned not_read) {
   // The old ghosts stay until the new count is known, so that resizing to it zeroes only the
   // columns' growth, not every field of every ghost at each rebuild (the plan below reads owned
   // particles only; the ghost-role fields are then sent, and no other field of a ghost is read).
@@ -253,7 +253,7 @@ void Domain::build_ghosts(ParticleStore& store, double kernel_extent) {
   MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count_.data(), 1, MPI_INT, comm_);
   ghost_sources_total_ = std::accumulate(recv_count_.begin(), recv_count_.end(), std::size_t{0});
   store.resize_ghosts(ghost_sources_total_);
-  exchange(store, field_copiers(role::ghost));
+  exchange(store, field_copiers(role::ghost, not_read));
 }
 
 std::vector<std::uint32_t> Domain::self_image_owners() const {
@@ -272,12 +272,11 @@ void Domain::self_image_owners(std::vector<std::uint32_t>& owners) const {
   for (std::size_t k = 0; k < send_index_[rank_].size(); ++k) owners[first + k] = send_index_[rank_][k];
 }
 
-void Domain::refresh_ghosts(ParticleStore& store) {
+void Domain::refresh_ghosts(ParticleStore& store, unsigned not_read) {
   if (store.n_ghost() != ghost_sources_total_)
     throw std::logic_error("refresh_ghosts: the store's ghosts are not those of the last build_ghosts");
   // Mass, ids and material stay as the build sent them (role::constant).
-  static const std::vector<FieldCopier> changing = field_copiers(role::ghost, role::constant);
-  exchange(store, changing);
+  exchange(store, field_copiers(role::ghost, role::constant | not_read));
 }
 
 void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copiers) {
@@ -359,14 +358,56 @@ void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copi
   }
 }
 
+void Domain::return_ghost_sums(std::size_t n_owned, void* sums, std::size_t bytes, void (*merge)(void*, const void*)) {
+  // The halo's counts with the directions swapped: what a rank received as ghosts from rank r it
+  // sends back to r, and what it sent to r comes back.
+  std::vector<int> send_bytes(size_), send_offset(size_), recv_bytes(size_), recv_offset(size_);
+  std::vector<std::size_t> first_ghost_of(size_);
+  std::size_t total_send = 0, total_recv = 0, ghosts_before = n_owned;
+  for (int r = 0; r < size_; ++r) {
+    first_ghost_of[r] = ghosts_before;
+    ghosts_before += recv_count_[r];
+    const bool remote = r != rank_;
+    send_offset[r] = static_cast<int>(total_send);
+    send_bytes[r] = remote ? static_cast<int>(recv_count_[r] * bytes) : 0;
+    total_send += send_bytes[r];
+    recv_offset[r] = static_cast<int>(total_recv);
+    recv_bytes[r] = remote ? static_cast<int>(send_index_[r].size() * bytes) : 0;
+    total_recv += recv_bytes[r];
+  }
+  if (return_send_.size() < total_send) return_send_.resize(total_send);
+  if (return_recv_.size() < total_recv) return_recv_.resize(total_recv);
+  char* slots = static_cast<char*>(sums);
+  for (int r = 0; r < size_; ++r) {
+    if (send_bytes[r] > 0)
+      std::memcpy(return_send_.data() + send_offset[r], slots + first_ghost_of[r] * bytes, static_cast<std::size_t>(send_bytes[r]));
+  }
+  MPI_Alltoallv(return_send_.data(), send_bytes.data(), send_offset.data(), MPI_BYTE, return_recv_.data(),
+                recv_bytes.data(), recv_offset.data(), MPI_BYTE, comm_);
+  // In one fixed order: a particle sent to several ranks, or as several images to one, gets its
+  // returns added one after the other, the same way at every step and in every rerun.
+  for (int r = 0; r < size_; ++r) {
+    if (r == rank_) continue;
+    const char* in = return_recv_.data() + recv_offset[r];
+    const auto& sent = send_index_[r];
+    for (std::size_t k = 0; k < sent.size(); ++k) merge(slots + sent[k] * bytes, in + k * bytes);
+  }
+}
+
 void Domain::migrate(ParticleStore& store, const std::vector<int>& destination) {
   const auto copiers = field_copiers(role::migrate);
   std::size_t record = 0;
   for (const auto& c : copiers) record += c.bytes;
   const std::size_t n = store.n_owned();
 
+  // Only the leavers travel: a re-partition after the first moves a thin layer of particles, and
+  // copying every particle's record out and back (as once done) cost more than the move itself.
+  // The order the stayers and arrivals land in does not matter: balance() orders them along the
+  // Morton curve by (key, id) next.
   std::vector<int> send_count(size_, 0), recv_count(size_, 0);
-  for (std::size_t i = 0; i < n; ++i) ++send_count[destination[i]];
+  for (std::size_t i = 0; i < n; ++i) {
+    if (destination[i] != rank_) ++send_count[destination[i]];
+  }
   MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, comm_);
 
   std::vector<int> send_bytes(size_), send_offset(size_), recv_bytes(size_), recv_offset(size_);
@@ -379,23 +420,26 @@ void Domain::migrate(ParticleStore& store, const std::vector<int>& destination) 
     recv_bytes[r] = static_cast<int>(recv_count[r] * record);
     total_recv += recv_bytes[r];
   }
-  // The halo's buffers, grown and never shrunk (a re-partition moves every particle's record: fresh
-  // buffers were zeroed and page-faulted in at each one). Each particle's record has a fixed place
-  // (its destination's offset plus its rank among the particles going there), so packing and
-  // unpacking run on the threads.
+  // The halo's buffers, grown and never shrunk. Each leaver's record has a fixed place (its
+  // destination's offset plus its rank among the particles going there), so packing and unpacking
+  // run on the threads.
   if (halo_send_.size() < total_send) halo_send_.resize(total_send);
   if (halo_recv_.size() < total_recv) halo_recv_.resize(total_recv);
   std::vector<std::size_t>& place = migrate_place_;
   place.resize(n);
+  std::size_t first_leaver = n;
   {
     std::vector<std::size_t> cursor(send_offset.begin(), send_offset.end());
     for (std::size_t i = 0; i < n; ++i) {
+      if (destination[i] == rank_) continue;
+      first_leaver = std::min(first_leaver, i);
       place[i] = cursor[destination[i]];
       cursor[destination[i]] += record;
     }
   }
   char* send_buffer = halo_send_.data();
   parallel_for(n, [&](std::size_t i) {
+    if (destination[i] == rank_) return;
     char* out = send_buffer + place[i];
     for (const auto& c : copiers) {
       copy_field(out, static_cast<const char*>(c.column(store)) + i * c.bytes, c.bytes);
@@ -404,13 +448,28 @@ void Domain::migrate(ParticleStore& store, const std::vector<int>& destination) 
   });
   MPI_Alltoallv(halo_send_.data(), send_bytes.data(), send_offset.data(), MPI_BYTE, halo_recv_.data(),
                 recv_bytes.data(), recv_offset.data(), MPI_BYTE, comm_);
-  const std::size_t n_new = total_recv / (record == 0 ? 1 : record);
-  store.resize_owned(n_new);
+  // The stayers close ranks in place, in their order (a stayer moves only towards the front).
+  std::size_t stay = first_leaver;
+  if (first_leaver < n) {
+    std::vector<std::size_t>& kept = migrate_kept_;
+    kept.clear();
+    for (std::size_t i = first_leaver; i < n; ++i) {
+      if (destination[i] == rank_) kept.push_back(i);
+    }
+    for (const auto& c : copiers) {
+      char* column = static_cast<char*>(c.column(store));
+      for (std::size_t k = 0; k < kept.size(); ++k)
+        copy_field(column + (first_leaver + k) * c.bytes, column + kept[k] * c.bytes, c.bytes);
+    }
+    stay += kept.size();
+  }
+  const std::size_t arrivals = total_recv / (record == 0 ? 1 : record);
+  store.resize_owned(stay + arrivals);
   const char* recv_buffer = halo_recv_.data();
-  parallel_for(n_new, [&](std::size_t i) {
+  parallel_for(arrivals, [&](std::size_t i) {
     const char* in = recv_buffer + i * record;
     for (const auto& c : copiers) {
-      copy_field(static_cast<char*>(c.column(store)) + i * c.bytes, in, c.bytes);
+      copy_field(static_cast<char*>(c.column(store)) + (stay + i) * c.bytes, in, c.bytes);
       in += c.bytes;
     }
   });

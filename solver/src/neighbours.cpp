@@ -288,8 +288,15 @@ void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, st
 
 void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
                           double kernel_extent, PairList& pairs, std::span<const std::uint32_t> image_owner) {
-  const Scan scan{x, n_owned, image_owner};
+  find(x, h, n_owned, kernel_extent, pairs, image_owner, {});
+}
+
+void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, std::size_t n_owned,
+                          double kernel_extent, PairList& pairs, std::span<const std::uint32_t> image_owner,
+                          std::span<const std::int64_t> ids) {
+  const Scan scan{x, n_owned, image_owner, ids};
   pairs.image_owner.assign(image_owner.begin(), image_owner.end());
+  pairs.ghost_slots = 0;  // the caller's to set, with the return of the ghosts' sums
   if (!simd_chosen_) {
     simd_ = pair::best_simd_level();
     simd_chosen_ = true;
@@ -407,16 +414,19 @@ void CellPairSearch::scan_particle(std::uint32_t i, const Scan& scan, PairList& 
   }
   if (partners.size() < candidates + detail::kCollectSlack) partners.resize(2 * (candidates + detail::kCollectSlack));
   std::size_t found = collect_partners(simd_, probe, runs.data(), runs.size(), partners.data(), 0);
-  if (!scan.image_owner.empty()) {
+  if (!scan.image_owner.empty() || !scan.ids.empty()) {
     // map_self_images' rule for a pair of i and a ghost that is an image of an owned particle:
-    // keep it when i is the smaller owner, or for i's own image when the shift is positive.
+    // keep it when i is the smaller owner, or for i's own image when the shift is positive. A pair
+    // with another rank's ghost is kept, with ids, on the rank evaluates_here names.
     std::size_t kept = 0;
     for (std::size_t k = 0; k < found; ++k) {
       const std::uint32_t b = partners[k];
       bool keep = true;
       if (b >= scan.n_owned) {
-        const std::uint32_t owner = scan.image_owner[b - scan.n_owned];
+        const std::uint32_t owner =
+            scan.image_owner.empty() ? PairList::kNotAnImage : scan.image_owner[b - scan.n_owned];
         if (owner != PairList::kNotAnImage) keep = i < owner || (i == owner && shift_is_positive(scan.positions, b, i));
+        else if (!scan.ids.empty()) keep = evaluates_here(scan.ids[i], scan.ids[b]);
       }
       partners[kept] = b;
       kept += keep;

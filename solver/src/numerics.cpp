@@ -17,6 +17,7 @@ NumericsConfig numerics_from_json(ConfigSection s) {
   n.h_max = s.number("h_max_m", n.h_max, 0.0, 1e300, false);
   n.rebalance_interval = static_cast<int>(s.integer("rebalance_interval", n.rebalance_interval, 1, 1000000));
   n.neighbour_skin = s.number("neighbour_skin", n.neighbour_skin, 0.0, 1.0);
+  n.newton_across_ranks = s.boolean("newton_across_ranks", n.newton_across_ranks);
   auto stress = s.section("artificial_stress");
   n.artificial_stress.epsilon = stress.number("epsilon", n.artificial_stress.epsilon, 0.0, 1.0);
   n.artificial_stress.exponent = stress.number("exponent", n.artificial_stress.exponent, 1.0, 10.0);
@@ -58,6 +59,7 @@ nlohmann::json to_json(const NumericsConfig& n) {
           {"h_max_m", n.h_max},
           {"rebalance_interval", n.rebalance_interval},
           {"neighbour_skin", n.neighbour_skin},
+          {"newton_across_ranks", n.newton_across_ranks},
           {"artificial_stress", {{"epsilon", n.artificial_stress.epsilon}, {"exponent", n.artificial_stress.exponent}}},
           {"stress_rotation", n.stress_rotation == StressRotation::none ? "none" : "jaumann"},
           {"correct_velocity_gradient", n.correct_velocity_gradient},

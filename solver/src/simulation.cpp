@@ -144,9 +144,21 @@ void Simulation::prepare_pairs(bool rebuild) {
   if (rebuild) {
     build_pairs();
   } else {
-    domain_.refresh_ghosts(store_);
+    domain_.refresh_ghosts(store_, ghost_fields_not_read());
   }
   statistics_.listed_pairs = listed_pairs_.size();
+}
+
+unsigned Simulation::ghost_fields_not_read() const {
+  // What the halo need not carry before an evaluation: a ghost's stress, damage and distension are
+  // read by the solid sweep only, its bin, ticks and half steps by the time bins only; and summed
+  // density sends the density and the fields that follow from it after its sum
+  // (compute_derivatives), so the values sent before it would never be read.
+  unsigned not_read = 0;
+  if (!has_solids_) not_read |= role::solid_ghost;
+  if (numerics_.time_bins.max_bins == 0) not_read |= role::binned_ghost;
+  if (numerics_.density == DensityMode::summation) not_read |= role::after_density_sum;
+  return not_read;
 }
 
 void Simulation::record_pair_counts(const PairCounts& counts) {
@@ -155,11 +167,23 @@ void Simulation::record_pair_counts(const PairCounts& counts) {
 }
 
 void Simulation::build_pairs() {
-  domain_.build_ghosts(store_, pair_reach());
+  domain_.build_ghosts(store_, pair_reach(), ghost_fields_not_read());
   // The rank's own periodic images are mapped to their owners while the pairs are found.
   domain_.self_image_owners(image_owners_);
+  // Pairs across ranks once (Newton's third law across the cut): not with time bins, whose pair
+  // impulses are applied member by member at each one's own sync point.
+  const bool once_across_ranks =
+      numerics_.newton_across_ranks && domain_.size() > 1 && numerics_.time_bins.max_bins == 0;
   pair_search_.find(store_.get<field::Position>(), store_.get<field::SmoothingLength>(), store_.n_owned(),
-                    pair_reach(), listed_pairs_, image_owners_);
+                    pair_reach(), listed_pairs_, image_owners_,
+                    once_across_ranks ? std::span<const std::int64_t>(store_.get<field::GlobalId>())
+                                      : std::span<const std::int64_t>());
+  if (once_across_ranks) {
+    listed_pairs_.ghost_slots = store_.n_ghost();
+    listed_pairs_.return_ghost_sums = [this](void* sums, std::size_t bytes, void (*merge)(void*, const void*)) {
+      domain_.return_ghost_sums(store_.n_owned(), sums, bytes, merge);
+    };
+  }
   pair_reference_.record(store_.get<field::Position>(), store_.get<field::SmoothingLength>(), store_.n_owned());
   pair_rebuild_requested_ = false;
   ++statistics_.pair_rebuilds;

@@ -15,3 +15,9 @@ add_test(NAME "mpi: sedov with time bins on 1 and 2 ranks agree to round-off"
                  ${CMAKE_CURRENT_SOURCE_DIR}/mpi/sedov_time_bins.json)
 set_tests_properties("mpi: sedov with time bins on 1 and 2 ranks agree to round-off" PROPERTIES TIMEOUT 300)
 include(${CMAKE_CURRENT_SOURCE_DIR}/mpi/solid_tests.cmake)
+# Pairs across ranks are evaluated once by default (numerics.newton_across_ranks); the tests above
+# run that path. This one keeps the other (each rank evaluates every pair of its own particles).
+add_test(NAME "mpi: sedov with every cross-rank pair on both ranks agrees with 1 rank to round-off"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/compare_ranks.sh $<TARGET_FILE:deflect> sedov 16 1e-9
+                 ${CMAKE_CURRENT_SOURCE_DIR}/mpi/sedov_pairs_on_both_ranks.json)
+set_tests_properties("mpi: sedov with every cross-rank pair on both ranks agrees with 1 rank to round-off" PROPERTIES TIMEOUT 300)

@@ -46,14 +46,15 @@ class Domain {
   /// Builds the halo: every particle within reach of another rank's owned particles (or of its
   /// own periodic images) is copied as a ghost, with all ghost-role fields. `kernel_extent`
   /// times the larger h of a pair is the reach (enlarged by the pair search's skin when the halo
-  /// is to be reused). Collective.
-  void build_ghosts(ParticleStore& store, double kernel_extent);
+  /// is to be reused). Fields with a role in `not_read` (role::solid_ghost, ...) are not sent:
+  /// the ghosts' values of those are left as they were. Collective.
+  void build_ghosts(ParticleStore& store, double kernel_extent, unsigned not_read = 0);
 
   /// Re-sends every ghost-role field that a step changes (not the role::constant ones: mass,
   /// ids, material) along the plan of the last build_ghosts: the same particles in the same
   /// order, positions shifted by the same periodic image. The halo of a reused pair list is
-  /// refreshed this way. Collective.
-  void refresh_ghosts(ParticleStore& store);
+  /// refreshed this way; fields with a role in `not_read` are not. Collective.
+  void refresh_ghosts(ParticleStore& store, unsigned not_read = 0);
 
   /// Re-sends the listed fields to the ghosts of the last build_ghosts (same particles, same
   /// order, positions shifted by the same periodic image). Collective.
@@ -62,6 +63,15 @@ class Domain {
     std::vector<FieldCopier> copiers{make_copier<Fields>()...};
     exchange(store, copiers);
   }
+
+  /// The reverse of the halo, for pairs evaluated once across ranks (PairList::ghost_slots):
+  /// `sums` holds an accumulator of `bytes` per owned particle and then per ghost of the last
+  /// build_ghosts; each ghost copied from another rank sends its accumulator to that rank, which
+  /// adds it into the accumulator of the particle it was copied from with merge(to, from), source
+  /// ranks in rank order and each rank's records in the order of its send list (deterministic at a
+  /// fixed layout). The rank's own periodic images carry no sums (they are mapped to their owners).
+  /// Collective.
+  void return_ghost_sums(std::size_t n_owned, void* sums, std::size_t bytes, void (*merge)(void*, const void*));
 
   double min(double local) const;
   double max(double local) const;
@@ -106,7 +116,9 @@ class Domain {
   std::vector<std::vector<std::uint32_t>> picked_;      // build_ghosts' per-thread picks, kept between calls
   std::vector<int> recv_count_;                         // per source rank
   std::vector<char> halo_send_, halo_recv_;             // exchange()'s and migrate()'s buffers, kept between calls (no zeroing per step)
-  std::vector<std::size_t> migrate_place_;              // migrate(): each particle's record offset in the send buffer
+  std::vector<char> return_send_, return_recv_;         // return_ghost_sums()'s buffers, kept likewise
+  std::vector<std::size_t> migrate_place_;              // migrate(): each leaver's record offset in the send buffer
+  std::vector<std::size_t> migrate_kept_;               // migrate(): the stayers after the first leaver
   std::size_t ghost_sources_total_ = 0;
   // balance()'s scratch, kept between re-partitions.
   std::vector<int> balance_group_lo_, balance_group_hi_;

@@ -14,6 +14,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -34,7 +35,36 @@ struct PairList {
     if (p < n_owned) return p;
     return image_owner.empty() ? kNotAnImage : image_owner[p - n_owned];
   }
+
+  /// Pairs across ranks evaluated once (newton_across_ranks): when ghost_slots > 0, a pair of an
+  /// owned particle and another rank's ghost is listed on one of the two ranks only
+  /// (evaluates_here), that ghost receives its side of every sum in a slot of its own (its index
+  /// in the store), and return_ghost_sums(sums, bytes, merge) adds each of the `ghost_slots` slots
+  /// after the n_owned owned ones (sums: the accumulators, `bytes` each) into the sums of the
+  /// particle on the rank that owns it, with merge(to, from). Without it (0) each rank lists and
+  /// evaluates every pair of its owned particles, and another rank's ghost receives nothing.
+  std::size_t ghost_slots = 0;
+  std::function<void(void* sums, std::size_t bytes, void (*merge)(void*, const void*))> return_ghost_sums;
 };
+
+/// Which of the two ranks evaluates a pair of particles with global ids `own_id` (owned here)
+/// and `ghost_id` (owned by another rank) when cross-rank pairs are evaluated once: the member
+/// that one bit of a hash of the two ids names. The two ranks ask with the ids swapped and get
+/// opposite answers, so every such pair is evaluated exactly once, and along any cut either rank
+/// takes about half of the pairs. (The smaller id alone would give one rank all pairs of a
+/// lattice cut between two blocks of consecutive ids; the parity of the ids, 56 % on a 16^3
+/// lattice, because a lattice's neighbours sit at regular id offsets.)
+inline bool evaluates_here(std::int64_t own_id, std::int64_t ghost_id) {
+  const auto lo = static_cast<std::uint64_t>(own_id < ghost_id ? own_id : ghost_id);
+  const auto hi = static_cast<std::uint64_t>(own_id < ghost_id ? ghost_id : own_id);
+  // splitmix64's finaliser of a combination of both ids.
+  std::uint64_t z = lo * 0x9E3779B97F4A7C15ull + hi;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  const bool smaller_evaluates = (z & 1u) != 0;
+  return smaller_evaluates == (own_id < ghost_id);
+}
 
 /// Drops the mirror twin of every pair that joins a particle to a periodic image of a particle
 /// of the same rank: (i, image of j shifted by s) and (j, image of i shifted by -s) are the same
@@ -63,6 +93,12 @@ class CellPairSearch {
   /// empty: no images). Entry by entry the list map_self_images leaves.
   void find(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
             double kernel_extent, PairList& pairs, std::span<const std::uint32_t> image_owner);
+  /// The same, keeping a pair of an owned particle and another rank's ghost (a ghost that is not
+  /// a self-image) only where evaluates_here(ids[i], ids[ghost]) (`ids`: the global ids of owned
+  /// particles and ghosts). The caller sets pairs.ghost_slots and pairs.return_ghost_sums.
+  void find(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
+            double kernel_extent, PairList& pairs, std::span<const std::uint32_t> image_owner,
+            std::span<const std::int64_t> ids);
   /// Number of levels of the last find (for tests and statistics).
   std::size_t levels() const { return levels_.size(); }
 
@@ -102,11 +138,13 @@ class CellPairSearch {
   void bin(std::span<const Vec3> positions, std::span<const double> smoothing_lengths, std::size_t n_owned,
            double kernel_extent);
   /// What scan_particle needs of the find beside the bins: every position (owned and ghosts), the
-  /// owned count, and the self-images' owners per ghost (empty: none).
+  /// owned count, the self-images' owners per ghost (empty: none), and the global ids where
+  /// cross-rank pairs are listed once (empty: every pair is listed).
   struct Scan {
     std::span<const Vec3> positions;
     std::size_t n_owned;
     std::span<const std::uint32_t> image_owner;
+    std::span<const std::int64_t> ids;
   };
   void scan_particle(std::uint32_t i, const Scan& scan, PairList& out, std::vector<std::uint32_t>& partners) const;
 

@@ -83,6 +83,10 @@ struct NumericsConfig {
   // searched out to (1 + skin) extent max(h) and reused until a particle may have used up its
   // share (docs/solver.md, "Pair search"); 0 rebuilds both every derivative evaluation.
   double neighbour_skin = 0.15;
+  // Evaluate a pair of particles on two ranks once, on one of them, and send the other member's
+  // sums back to its rank (docs/solver.md, "Ranks"); false: both ranks evaluate it. Off with time
+  // bins.
+  bool newton_across_ranks = true;
   ViscosityParameters viscosity;
   // Solid mechanics (used only when some material has strength, damage or porosity).
   ArtificialStressParameters artificial_stress;

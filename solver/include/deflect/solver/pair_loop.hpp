@@ -10,6 +10,11 @@
 // in thread order (PairAccumulators). No atomics: the sums are a function of the list and the
 // thread count only (the thread count changes only the association of the partial sums, i.e.
 // round-off), and one thread sums in list order exactly.
+//
+// Across ranks (PairList::ghost_slots): a pair of an owned particle and another rank's ghost is
+// listed on one rank only; the ghost's side goes into a slot of its own, and after the threads'
+// merge the engine hands those slots to pairs.return_ghost_sums, which adds them into the sums
+// of their owners on the other ranks. A sweep then reads every owned particle's complete sums.
 #include "deflect/solver/neighbours.hpp"
 #include "deflect/solver/parallel.hpp"
 #include "deflect/solver/particles.hpp"
@@ -102,8 +107,9 @@ struct SplitRoute {
     return foreign + r;
   }
   /// Whether some member of `count` listed pairs lies outside the range. A receiver outside it
-  /// comes only from such a member (an owned member is its own receiver; a ghost's is its image
-  /// owner or nobody), so a batch without one is summed as a lone thread sums. One pass over the
+  /// comes only from such a member (an owned member is its own receiver; a ghost, always outside,
+  /// has its image owner, its own slot or nobody), so a batch without one is summed as a lone
+  /// thread sums. One pass over the
   /// batch's indices, in vector registers: with a select and a note per slot instead, the
   /// receiver loop of the batched gas and density sweeps took 14-23 % more samples (perf, Sedov).
   bool may_leave(const std::uint32_t* first, const std::uint32_t* second, std::size_t count) const {
@@ -144,11 +150,11 @@ class PairAccumulators {
   const Acc& operator[](std::size_t i) const { return merged_[i]; }
   Acc& operator[](std::size_t i) { return merged_[i]; }
 
-  /// Makes room for `threads` threads over `n_owned` particles. Between sweeps every foreign
-  /// buffer is zero and nothing is noted.
-  void prepare(int threads, std::size_t n_owned) {
-    if (merged_.size() != n_owned) {
-      merged_.resize(n_owned);
+  /// Makes room for `threads` threads over `slots` receivers (the owned particles, then any
+  /// ghost slots). Between sweeps every foreign buffer is zero and nothing is noted.
+  void prepare(int threads, std::size_t slots) {
+    if (merged_.size() != slots) {
+      merged_.resize(slots);
       foreign_.clear();
     }
     while (foreign_.size() < static_cast<std::size_t>(threads)) foreign_.emplace_back();
@@ -187,6 +193,22 @@ class PairAccumulators {
   void merge_whole(std::size_t i, int threads) {
     for (int t = 1; t < threads; ++t) merged_[i].merge(foreign_[static_cast<std::size_t>(t)].sums[i]);
   }
+  /// Sets the merged sums of [lo, hi) to every thread's noted foreign sums there, in thread order,
+  /// and clears those: the ghost slots, which no thread owns.
+  void merge_foreign(int threads, std::size_t lo, std::size_t hi) {
+    std::fill(merged_.begin() + static_cast<std::ptrdiff_t>(lo), merged_.begin() + static_cast<std::ptrdiff_t>(hi), Acc{});
+    for (int u = 0; u < threads; ++u) {
+      Foreign& f = foreign_[static_cast<std::size_t>(u)];
+      for (std::size_t r = lo; r < hi; ++r) {
+        if (f.noted[r] == 0) continue;
+        merged_[r].merge(f.sums[r]);
+        f.sums[r] = Acc{};
+        f.noted[r] = 0;
+      }
+    }
+  }
+  /// The merged sums of every slot, for the return of the ghost slots.
+  Acc* data() { return merged_.data(); }
   /// Adds the other threads' noted foreign sums of [lo, hi) to the merged ones, in thread order,
   /// and clears them (thread t alone touches these places of every buffer now).
   void merge_range(int t, int threads, std::size_t lo, std::size_t hi) {
@@ -228,63 +250,78 @@ template <class Acc, class BlockFn>
 PairCounts for_each_thread_block(const PairList& pairs, std::size_t n_owned, PairAccumulators<Acc>& acc,
                                  BlockFn&& body) {
   const std::size_t count = pairs.size();
+  const std::size_t slots = n_owned + pairs.ghost_slots;
   const int threads = threads_for(count, 8192);
-  acc.prepare(threads, n_owned);
-  if (threads == 1) {
-    PairCounts seen;
-    body(Block{0, count}, acc.whole(), seen);
-    return seen;
-  }
-  std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
-  if constexpr (!kSplitSums<Acc>) {
-    parallel_region(threads, [&](int t) {
-      PairCounts seen;  // a local: the threads' counts share a cache line
-      body(block_of(count, t, threads), acc.whole_buffer(t), seen);
-      counts[static_cast<std::size_t>(t)] = seen;
-    });
-    parallel_for(n_owned, [&](std::size_t i) { acc.merge_whole(i, threads); });
-  } else {
-    // Thread t owns the particles from the first member at its block's start (along a list grouped
-    // by first member, the blocks' first members do not decrease; for any other list the ranges
-    // are still disjoint, and the sums correct, with more of them foreign).
-    std::vector<std::size_t> range(static_cast<std::size_t>(threads) + 1, n_owned);
-    range[0] = 0;
-    for (int t = 1; t < threads; ++t) {
-      const std::size_t start = block_of(count, t, threads).begin;
-      const std::size_t first = start < count ? std::min<std::size_t>(pairs.first[start], n_owned) : n_owned;
-      range[static_cast<std::size_t>(t)] = std::max(range[static_cast<std::size_t>(t) - 1], first);
-    }
-    parallel_region(threads, [&](int t) {
-      const auto u = static_cast<std::size_t>(t);
-      PairCounts seen;
-      body(block_of(count, t, threads), acc.split(t, range[u], range[u + 1]), seen);
-      counts[u] = seen;
-    });
-    parallel_region(threads, [&](int t) {
-      const auto u = static_cast<std::size_t>(t);
-      acc.merge_range(t, threads, range[u], range[u + 1]);
-    });
-  }
+  acc.prepare(threads, slots);
   PairCounts total;
-  for (const auto& c : counts) {
-    total.pairs += c.pairs;
-    total.owned_links += c.owned_links;
+  if (threads == 1) {
+    body(Block{0, count}, acc.whole(), total);
+  } else {
+    std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
+    if constexpr (!kSplitSums<Acc>) {
+      parallel_region(threads, [&](int t) {
+        PairCounts seen;  // a local: the threads' counts share a cache line
+        body(block_of(count, t, threads), acc.whole_buffer(t), seen);
+        counts[static_cast<std::size_t>(t)] = seen;
+      });
+      parallel_for(slots, [&](std::size_t i) { acc.merge_whole(i, threads); });
+    } else {
+      // Thread t owns the particles from the first member at its block's start (along a list grouped
+      // by first member, the blocks' first members do not decrease; for any other list the ranges
+      // are still disjoint, and the sums correct, with more of them foreign). Ghost slots belong to
+      // no range: every thread's sums for them are foreign, added by the last thread.
+      std::vector<std::size_t> range(static_cast<std::size_t>(threads) + 1, n_owned);
+      range[0] = 0;
+      for (int t = 1; t < threads; ++t) {
+        const std::size_t start = block_of(count, t, threads).begin;
+        const std::size_t first = start < count ? std::min<std::size_t>(pairs.first[start], n_owned) : n_owned;
+        range[static_cast<std::size_t>(t)] = std::max(range[static_cast<std::size_t>(t) - 1], first);
+      }
+      parallel_region(threads, [&](int t) {
+        const auto u = static_cast<std::size_t>(t);
+        PairCounts seen;
+        body(block_of(count, t, threads), acc.split(t, range[u], range[u + 1]), seen);
+        counts[u] = seen;
+      });
+      parallel_region(threads, [&](int t) {
+        const auto u = static_cast<std::size_t>(t);
+        acc.merge_range(t, threads, range[u], range[u + 1]);
+        if (t == threads - 1 && slots > n_owned) acc.merge_foreign(threads, n_owned, slots);
+      });
+    }
+    for (const auto& c : counts) {
+      total.pairs += c.pairs;
+      total.owned_links += c.owned_links;
+    }
+  }
+  if (pairs.ghost_slots > 0) {
+    pairs.return_ghost_sums(acc.data(), sizeof(Acc), [](void* to, const void* from) {
+      static_cast<Acc*>(to)->merge(*static_cast<const Acc*>(from));
+    });
   }
   return total;
 }
 
-/// Per list member, the owned particle that receives its side of a pair: the particle itself if
-/// owned, the owner of a periodic self-image, or nobody (kNone: a ghost of another rank, or a
-/// receiver not at a sync point). Formed once per sweep, so that both engines look each member's
-/// receiver up with one load instead of the owned / image / active tests.
+/// Per list member, the slot that receives its side of a pair: the particle itself if owned, the
+/// owner of a periodic self-image, another rank's ghost itself where the list has ghost slots, or
+/// nobody (kNone: another rank's ghost without ghost slots, or a receiver not at a sync point).
+/// Formed once per sweep, so that both engines look each member's receiver up with one load
+/// instead of the owned / image / active tests.
 struct ReceiverTable {
   static constexpr std::uint32_t kNone = PairList::kNotAnImage;
-  std::vector<std::uint32_t> index;  // owned particles, then the ghosts that are self-images
+  std::vector<std::uint32_t> index;  // owned particles, then the ghosts that are self-images or have slots
   void build(const PairList& pairs, std::size_t n_owned, ActiveParticles active) {
-    index.resize(n_owned + pairs.image_owner.size());
+    index.resize(n_owned + std::max(pairs.image_owner.size(), pairs.ghost_slots));
+    const std::size_t images = pairs.image_owner.size();
+    const bool slots = pairs.ghost_slots > 0;
     parallel_for(index.size(), [&](std::size_t p) {
-      const std::uint32_t r = p < n_owned ? static_cast<std::uint32_t>(p) : pairs.image_owner[p - n_owned];
-      index[p] = r < n_owned && active(r) ? r : kNone;
+      if (p < n_owned) {
+        index[p] = active(p) ? static_cast<std::uint32_t>(p) : kNone;
+        return;
+      }
+      const std::uint32_t owner = p - n_owned < images ? pairs.image_owner[p - n_owned] : kNone;
+      if (owner != kNone) index[p] = active(owner) ? owner : kNone;
+      else index[p] = slots && active(p) ? static_cast<std::uint32_t>(p) : kNone;
     });
   }
   std::uint32_t operator()(std::uint32_t p) const { return p < index.size() ? index[p] : kNone; }

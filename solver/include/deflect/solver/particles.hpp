@@ -28,6 +28,13 @@ inline constexpr unsigned state = migrate | restart;
 // A ghost field that no step changes (mass, ids, material): sent when the halo is built, not when
 // the ghosts of a kept halo are refreshed.
 inline constexpr unsigned constant = 16u;
+// Ghost fields that only some runs read of a ghost, so that a halo need not carry them elsewhere
+// (Simulation::ghost_fields_not_read): the solid sweep's (stress, damage, distension), the time
+// bins' (bin, ticks, half steps), and those that summed density sends after its sum (density and
+// what follows from it) instead of before the evaluation.
+inline constexpr unsigned solid_ghost = 32u;
+inline constexpr unsigned binned_ghost = 64u;
+inline constexpr unsigned after_density_sum = 128u;
 }  // namespace role
 
 namespace field {
@@ -43,7 +50,7 @@ DEFLECT_FIELD(Position, Vec3, "position", "m", role::ghost | role::state | role:
 DEFLECT_FIELD(Velocity, Vec3, "velocity", "m/s", role::ghost | role::state | role::output);
 DEFLECT_FIELD(Mass, double, "mass", "kg", role::ghost | role::constant | role::state | role::output);
 DEFLECT_FIELD(SmoothingLength, double, "smoothing_length", "m", role::ghost | role::state | role::output);
-DEFLECT_FIELD(Density, double, "density", "kg/m^3", role::ghost | role::state | role::output);
+DEFLECT_FIELD(Density, double, "density", "kg/m^3", role::ghost | role::after_density_sum | role::state | role::output);
 DEFLECT_FIELD(SpecificEnergy, double, "specific_internal_energy", "J/kg", role::ghost | role::state | role::output);
 DEFLECT_FIELD(MaterialId, std::int32_t, "material_id", "1", role::ghost | role::constant | role::state | role::output);
 DEFLECT_FIELD(GlobalId, std::int64_t, "id", "1", role::ghost | role::constant | role::state);
@@ -52,8 +59,8 @@ DEFLECT_FIELD(VelocityHalf, Vec3, "velocity_half", "m/s", role::state);
 DEFLECT_FIELD(SpecificEnergyHalf, double, "specific_internal_energy_half", "J/kg", role::state);
 DEFLECT_FIELD(DensityHalf, double, "density_half", "kg/m^3", role::state);
 // Derived by the EOS stage.
-DEFLECT_FIELD(Pressure, double, "pressure", "Pa", role::ghost | role::output);
-DEFLECT_FIELD(SoundSpeed, double, "sound_speed", "m/s", role::ghost | role::output);
+DEFLECT_FIELD(Pressure, double, "pressure", "Pa", role::ghost | role::after_density_sum | role::output);
+DEFLECT_FIELD(SoundSpeed, double, "sound_speed", "m/s", role::ghost | role::after_density_sum | role::output);
 // Derivatives (owned particles only).
 DEFLECT_FIELD(Acceleration, Vec3, "acceleration", "m/s^2", role::state);
 DEFLECT_FIELD(EnergyRate, double, "specific_energy_rate", "W/kg", role::state);
@@ -67,7 +74,8 @@ DEFLECT_FIELD(KernelDensity, double, "kernel_density", "kg/m^3", 0u);
 // Solid mechanics (used by the strength, damage and porosity packages; docs/solid.md).
 // Strength: the deviatoric stress S is integrated with the Jaumann rate like u and rho (its kick
 // state and rate travel with checkpoints); G, Y and c_l are derived each stage.
-DEFLECT_FIELD(DeviatoricStress, SymTensor, "deviatoric_stress", "Pa", role::ghost | role::state | role::output);
+DEFLECT_FIELD(DeviatoricStress, SymTensor, "deviatoric_stress", "Pa",
+              role::ghost | role::solid_ghost | role::after_density_sum | role::state | role::output);
 DEFLECT_FIELD(DeviatoricStressHalf, SymTensor, "deviatoric_stress_half", "Pa", role::state);
 DEFLECT_FIELD(DeviatoricStressRate, SymTensor, "deviatoric_stress_rate", "Pa/s", role::state);
 DEFLECT_FIELD(PlasticStrain, double, "plastic_strain", "1", role::state | role::output);
@@ -78,7 +86,7 @@ DEFLECT_FIELD(LongitudinalSoundSpeed, double, "longitudinal_sound_speed", "m/s",
 DEFLECT_FIELD(VelocityGradient, Eigen::Matrix3d, "velocity_gradient", "1/s", 0u);
 // Damage: D = s^3 with s = D^(1/3) integrated (cracks grow at a bounded speed), the activation
 // strain tensor, and each particle's Weibull flaws (weakest activation strain, k V at seeding).
-DEFLECT_FIELD(Damage, double, "damage", "1", role::ghost | role::state | role::output);
+DEFLECT_FIELD(Damage, double, "damage", "1", role::ghost | role::solid_ghost | role::after_density_sum | role::state | role::output);
 DEFLECT_FIELD(CrackFraction, double, "damage_cube_root", "1", role::state);
 DEFLECT_FIELD(CrackFractionHalf, double, "damage_cube_root_half", "1", role::state);
 DEFLECT_FIELD(CrackFractionRate, double, "damage_cube_root_rate", "1/s", role::state);
@@ -89,20 +97,21 @@ DEFLECT_FIELD(WeakestFlawStrain, double, "weakest_flaw_strain", "1", role::state
 DEFLECT_FIELD(FlawVolume, double, "flaw_volume", "m^3", role::state);
 // Porosity: distension alpha = 1/(1 - phi) follows from the volumetric strain eps_v (integrated)
 // and the most compressive eps_v reached (irreversible compaction).
-DEFLECT_FIELD(Distension, double, "distension", "1", role::ghost | role::state | role::output);
+DEFLECT_FIELD(Distension, double, "distension", "1",
+              role::ghost | role::solid_ghost | role::after_density_sum | role::state | role::output);
 DEFLECT_FIELD(VolumetricStrain, double, "volumetric_strain", "1", role::state | role::output);
 DEFLECT_FIELD(VolumetricStrainHalf, double, "volumetric_strain_half", "1", role::state);
 DEFLECT_FIELD(VolumetricStrainRate, double, "volumetric_strain_rate", "1/s", role::state);
 DEFLECT_FIELD(MinVolumetricStrain, double, "min_volumetric_strain", "1", role::state);
 // Individual time steps (time bins): the bin k of a particle's step dt_base / 2^k, and where its
 // current step starts and ends on the integer time line of the base step (ticks of dt_base / 2^max_bins).
-DEFLECT_FIELD(TimeBin, std::int32_t, "time_bin", "1", role::ghost | role::state);
+DEFLECT_FIELD(TimeBin, std::int32_t, "time_bin", "1", role::ghost | role::binned_ghost | role::state);
 DEFLECT_FIELD(StepStartTick, std::int64_t, "step_start_tick", "1", role::migrate);
-DEFLECT_FIELD(StepEndTick, std::int64_t, "step_end_tick", "1", role::ghost | role::migrate);
+DEFLECT_FIELD(StepEndTick, std::int64_t, "step_end_tick", "1", role::ghost | role::binned_ghost | role::migrate);
 // The half steps with which a pair integrates its exchange at a sync point: the closing half of the
 // ending step and the opening half of the next one (infinite for a particle not at a sync point).
-DEFLECT_FIELD(ClosingHalfStep, double, "closing_half_step", "s", role::ghost);
-DEFLECT_FIELD(OpeningHalfStep, double, "opening_half_step", "s", role::ghost);
+DEFLECT_FIELD(ClosingHalfStep, double, "closing_half_step", "s", role::ghost | role::binned_ghost);
+DEFLECT_FIELD(OpeningHalfStep, double, "opening_half_step", "s", role::ghost | role::binned_ghost);
 // The rates of the pairs a particle integrates itself (partners not finer): a sleeping particle's
 // velocity and energy are predicted with them, since its finer partners kick it directly.
 DEFLECT_FIELD(OwnAcceleration, Vec3, "own_acceleration", "m/s^2", role::state);
@@ -154,7 +163,10 @@ class FieldStore {
       // The scratch is as large as the column was with its ghosts, so that the ghosts of the next
       // build fit again without a new allocation.
       static thread_local std::vector<T> reordered;
-      if (reordered.capacity() < column.capacity()) reordered.reserve(column.capacity());
+      if (reordered.capacity() < column.capacity()) {
+        reordered.clear();  // what it held is not needed: reserve then copies nothing
+        reordered.reserve(column.capacity());
+      }
       reordered.resize(order.size());
       // Bound to a reference first: named inside the lambda, a worker thread would see its own.
       std::vector<T>& into = reordered;

@@ -125,6 +125,7 @@ class Simulation {
   void prepare_pairs(bool rebuild);
   void build_pairs();
   void record_pair_counts(const PairCounts& counts);
+  unsigned ghost_fields_not_read() const;  // role bits of the ghost fields no sweep of this run reads
   double pair_reach() const { return kernel_.extent() * (1.0 + numerics_.neighbour_skin); }
   void group_by_material();
   void evaluate_eos();
