@@ -159,10 +159,13 @@ class FieldStore {
       using T = typename decltype(tag)::type;
       auto& column = get<decltype(tag)>();
       // Into a scratch column that then swaps with this one: the next field of the same type
-      // reuses the old storage, so a re-partition allocates (and page-faults) nothing once warm.
-      // The scratch is as large as the column was with its ghosts, so that the ghosts of the next
-      // build fit again without a new allocation.
-      static thread_local std::vector<T> reordered;
+      // reuses the old storage, so a re-partition allocates (and page-faults) nothing once warm,
+      // and the store holds one spare column per value type, not one per field. (A static inside
+      // this generic lambda would be one per field: every column twice, and a fresh allocation
+      // whenever a column had grown since its own last permutation.) The scratch is as large as
+      // the column was with its ghosts, so that the ghosts of the next build fit again without a
+      // new allocation.
+      std::vector<T>& reordered = permutation_scratch<T>();
       if (reordered.capacity() < column.capacity()) {
         reordered.clear();  // what it held is not needed: reserve then copies nothing
         reordered.reserve(column.capacity());
@@ -177,6 +180,11 @@ class FieldStore {
   }
 
  private:
+  template <class T>
+  static std::vector<T>& permutation_scratch() {
+    static thread_local std::vector<T> scratch;
+    return scratch;
+  }
   // One column per tag: tags, not value types, index the tuple, so many double fields coexist.
   template <class F>
   struct Column {
