@@ -21,3 +21,7 @@ add_test(NAME "mpi: sedov with every cross-rank pair on both ranks agrees with 1
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/compare_ranks.sh $<TARGET_FILE:deflect> sedov 16 1e-9
                  ${CMAKE_CURRENT_SOURCE_DIR}/mpi/sedov_pairs_on_both_ranks.json)
 set_tests_properties("mpi: sedov with every cross-rank pair on both ranks agrees with 1 rank to round-off" PROPERTIES TIMEOUT 300)
+# The work itself: pairs evaluated per step over 2 ranks equal 1 rank's with cross pairs once.
+add_test(NAME "mpi: sedov on 2 ranks evaluates each pair once, as many as 1 rank"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/pair_work.sh $<TARGET_FILE:deflect> 16)
+set_tests_properties("mpi: sedov on 2 ranks evaluates each pair once, as many as 1 rank" PROPERTIES TIMEOUT 300)

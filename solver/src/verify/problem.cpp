@@ -128,12 +128,13 @@ void run_and_measure(Simulation& simulation, double t_end, const ProblemContext&
   const double momentum_scale_start = momentum_magnitude_sum();
   const bool progress = context.options.progress && context.rank == 0 && isatty(STDERR_FILENO);
   const auto start = std::chrono::steady_clock::now();
-  std::size_t pair_sum = 0;
+  std::size_t pair_sum = 0, evaluated_sum = 0;
   long particle_steps = 0;
   const auto n_total = simulation.domain().sum(static_cast<std::int64_t>(simulation.particles().n_owned()));
   simulation.advance_to(t_end, [&](const Simulation& s) {
     if (observer) observer(s);
     pair_sum += s.statistics().owned_neighbour_links;
+    evaluated_sum += s.statistics().pairs;
     particle_steps += n_total;
     if (progress && s.step_count() % 10 == 0) {
       const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -157,6 +158,11 @@ void run_and_measure(Simulation& simulation, double t_end, const ProblemContext&
   metrics["wall_seconds"] = wall;
   metrics["derivative_evaluations_per_step"] = 1;
   metrics["mean_neighbours"] = steps > 0 ? total_pairs / (static_cast<double>(steps) * n_total) : 0.0;
+  // The pair evaluations of a step's sweep over all ranks, and the ghosts the ranks hold: the work
+  // and the halo that a decomposition adds (a pair across ranks counts twice unless evaluated once).
+  const double evaluated = simulation.domain().sum(static_cast<double>(evaluated_sum));
+  metrics["pairs_evaluated_per_step"] = steps > 0 ? evaluated / static_cast<double>(steps) : 0.0;
+  metrics["ghosts"] = simulation.domain().sum(static_cast<std::int64_t>(simulation.statistics().ghosts));
   // With time bins a step updates only its active particles: count those.
   const double updates = simulation.domain().sum(static_cast<double>(simulation.statistics().total_particle_updates));
   if (simulation.numerics().time_bins.max_bins > 0) {
