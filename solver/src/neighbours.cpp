@@ -297,6 +297,7 @@ void CellPairSearch::find(std::span<const Vec3> x, std::span<const double> h, st
   const Scan scan{x, n_owned, image_owner, ids};
   pairs.image_owner.assign(image_owner.begin(), image_owner.end());
   pairs.ghost_slots = 0;  // the caller's to set, with the return of the ghosts' sums
+  pairs.return_ghost_sums = nullptr;
   if (!simd_chosen_) {
     simd_ = pair::best_simd_level();
     simd_chosen_ = true;

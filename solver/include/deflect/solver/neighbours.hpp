@@ -36,13 +36,14 @@ struct PairList {
     return image_owner.empty() ? kNotAnImage : image_owner[p - n_owned];
   }
 
-  /// Pairs across ranks evaluated once (newton_across_ranks): when ghost_slots > 0, a pair of an
-  /// owned particle and another rank's ghost is listed on one of the two ranks only
+  /// Pairs across ranks evaluated once (newton_across_ranks): when return_ghost_sums is set, a pair
+  /// of an owned particle and another rank's ghost is listed on one of the two ranks only
   /// (evaluates_here), that ghost receives its side of every sum in a slot of its own (its index
-  /// in the store), and return_ghost_sums(sums, bytes, merge) adds each of the `ghost_slots` slots
-  /// after the n_owned owned ones (sums: the accumulators, `bytes` each) into the sums of the
-  /// particle on the rank that owns it, with merge(to, from). Without it (0) each rank lists and
-  /// evaluates every pair of its owned particles, and another rank's ghost receives nothing.
+  /// in the store; ghost_slots: the number of ghosts), and return_ghost_sums(sums, bytes, merge),
+  /// collective, called after every sweep on every rank, adds each of the ghost slots after the
+  /// n_owned owned ones (sums: the accumulators, `bytes` each) into the sums of the particle on the
+  /// rank that owns it, with merge(to, from). Unset, each rank lists and evaluates every pair of
+  /// its owned particles, and another rank's ghost receives nothing.
   std::size_t ghost_slots = 0;
   std::function<void(void* sums, std::size_t bytes, void (*merge)(void*, const void*))> return_ghost_sums;
 };

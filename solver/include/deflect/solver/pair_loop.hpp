@@ -294,7 +294,9 @@ PairCounts for_each_thread_block(const PairList& pairs, std::size_t n_owned, Pai
       total.owned_links += c.owned_links;
     }
   }
-  if (pairs.ghost_slots > 0) {
+  // Whenever the list returns sums, also with no ghost slots here: the return is collective, and
+  // another rank may hold ghosts where this one holds none.
+  if (pairs.return_ghost_sums) {
     pairs.return_ghost_sums(acc.data(), sizeof(Acc), [](void* to, const void* from) {
       static_cast<Acc*>(to)->merge(*static_cast<const Acc*>(from));
     });
