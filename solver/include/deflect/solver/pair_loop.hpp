@@ -11,7 +11,7 @@
 // thread count only (the thread count changes only the association of the partial sums, i.e.
 // round-off), and one thread sums in list order exactly.
 //
-// Across ranks (PairList::ghost_slots): a pair of an owned particle and another rank's ghost is
+// Across ranks (PairList::return_ghost_sums): a pair of an owned particle and another rank's ghost is
 // listed on one rank only; the ghost's side goes into a slot of its own, and after the threads'
 // merge the engine hands those slots to pairs.return_ghost_sums, which adds them into the sums
 // of their owners on the other ranks. A sweep then reads every owned particle's complete sums.
@@ -109,9 +109,9 @@ struct SplitRoute {
   /// Whether some member of `count` listed pairs lies outside the range. A receiver outside it
   /// comes only from such a member (an owned member is its own receiver; a ghost, always outside,
   /// has its image owner, its own slot or nobody), so a batch without one is summed as a lone
-  /// thread sums. One pass over the
-  /// batch's indices, in vector registers: with a select and a note per slot instead, the
-  /// receiver loop of the batched gas and density sweeps took 14-23 % more samples (perf, Sedov).
+  /// thread sums. One pass over the batch's indices, in vector registers: with a select and a note
+  /// per slot instead, the receiver loop of the batched gas and density sweeps took 14-23 % more
+  /// samples (perf, Sedov).
   bool may_leave(const std::uint32_t* first, const std::uint32_t* second, std::size_t count) const {
     std::uint32_t outside = 0;
 #pragma omp simd reduction(| : outside)
