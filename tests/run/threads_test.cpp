@@ -5,6 +5,7 @@
 #include "run_test_support.hpp"
 
 #include "deflect/solver/checkpoint.hpp"
+#include "deflect/solver/pair_loop.hpp"
 #include "deflect/solver/parallel.hpp"
 #include "deflect/solver/run.hpp"
 
@@ -103,4 +104,25 @@ TEST_CASE("threads: 2 threads repeat bit for bit, agree with 1 thread to round-o
   CHECK(restarted.worst_relative <= 1e-9);  // the bound of the 1-thread restart test
   CHECK(from_cadence.rows_a == from_cadence.rows_b);
   CHECK(from_cadence.worst_relative == 0.0);
+}
+
+TEST_CASE("threads: the solid sums through owned ranges give the whole buffers' bits at 2 threads", "[run][threads]") {
+  // At this size (2,365 particles, 300 kB of solid sums) the engine takes whole buffers
+  // (kWholeBufferBytes); with the limit at 0 it takes the owned ranges with foreign sums, the
+  // batched sweep's re-routing included, as on impact3d. With 2 threads the two schemes add the
+  // same partial sums in the same order (own + other = other + own), so the runs must be equal.
+  ScratchDirectory scratch;
+  const auto whole = solve_with_threads(scratch, "whole", 2);
+  solver::whole_buffer_limit() = 0;
+  const auto ranges = solve_with_threads(scratch, "ranges", 2);
+  solver::whole_buffer_limit() = solver::kWholeBufferBytes;
+  REQUIRE(whole.status == solver::RunStatus::finished);
+  REQUIRE(ranges.status == solver::RunStatus::finished);
+  const auto difference = compare_histories(solver::output::read_history_csv(scratch.file("whole/history.h5")),
+                                            solver::output::read_history_csv(scratch.file("ranges/history.h5")));
+  std::cout << "threads: whole buffers against owned ranges at 2 threads: largest relative difference "
+            << difference.worst_relative << " (" << difference.worst_column << ") over " << difference.rows_a << " rows\n";
+  CHECK(difference.rows_a > 20);
+  CHECK(difference.rows_a == difference.rows_b);
+  CHECK(difference.worst_relative == 0.0);
 }

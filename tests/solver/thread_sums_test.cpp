@@ -21,7 +21,8 @@ using namespace deflect::solver;
 
 namespace {
 
-// Pad widens the sums past kSplitSums' threshold: 0 takes the whole-buffer scheme, 10 the split.
+// Pad widens the sums past kSplitSums' threshold: 0 takes the whole-buffer scheme, 20 the split
+// (its buffer of every owned particle, 184 bytes each, is larger than kWholeBufferBytes).
 template <int Pad>
 struct IntegerSums {
   double from_first = 0.0, from_second = 0.0, pairs = 0.0;
@@ -137,7 +138,8 @@ TEST_CASE("pair engine threads: whole buffers or own ranges with foreign sums me
   const ActiveParticles every{};
   const ActiveParticles some{flags.data()};
 
-  static_assert(!kSplitSums<IntegerSums<0>> && kSplitSums<IntegerSums<10>>);
+  static_assert(!kSplitSums<IntegerSums<0>> && kSplitSums<IntegerSums<20>>);
+  REQUIRE(l.n_owned * sizeof(IntegerSums<20>) > kWholeBufferBytes);  // or the engine takes whole buffers
   auto check = [&](auto& acc, const char* scheme) {  // one object through every case, as a sweep's scratch is
     for (int threads = 1; threads <= 3; ++threads) {
       const std::size_t in_order = mismatches(l, sorted, every, threads, acc);
@@ -155,6 +157,6 @@ TEST_CASE("pair engine threads: whole buffers or own ranges with foreign sums me
   };
   PairAccumulators<IntegerSums<0>> whole;
   check(whole, "whole buffers");
-  PairAccumulators<IntegerSums<10>> split;
+  PairAccumulators<IntegerSums<20>> split;
   check(split, "owned ranges");
 }

@@ -164,14 +164,23 @@ class PairAccumulators {
     std::fill(merged_.begin(), merged_.end(), Acc{});
     return {merged_.data()};
   }
-  /// Thread t's route when it owns [lo, hi): its range zeroed.
+  /// Before a sweep on owned ranges (one thread): every foreign buffer sized, zero and nothing
+  /// noted. A sweep that switched from whole buffers (kWholeBufferBytes: the same sums take either
+  /// scheme as their number of slots crosses the limit) left its partial sums in them.
+  void prepare_split(int threads) {
+    const std::size_t n = merged_.size();
+    for (int t = 0; t < threads; ++t) {
+      Foreign& f = foreign_[static_cast<std::size_t>(t)];
+      if (whole_used_ || f.sums.size() != n) f.sums.assign(n, Acc{});
+      if (whole_used_ || f.noted.size() != n) f.noted.assign(n, 0);
+    }
+    whole_used_ = false;
+  }
+  /// Before a sweep on whole buffers (one thread): they will hold partial sums afterwards.
+  void prepare_whole() { whole_used_ = true; }
+  /// Thread t's route when it owns [lo, hi) (after prepare_split): its range zeroed.
   SplitRoute<Acc> split(int t, std::size_t lo, std::size_t hi) {
     Foreign& f = foreign_[static_cast<std::size_t>(t)];
-    const std::size_t n = merged_.size();
-    if (f.sums.size() != n) {
-      f.sums.assign(n, Acc{});
-      f.noted.assign(n, 0);
-    }
     std::fill(merged_.begin() + static_cast<std::ptrdiff_t>(lo), merged_.begin() + static_cast<std::ptrdiff_t>(hi), Acc{});
     SplitRoute<Acc> route;
     route.own = merged_.data();
@@ -231,6 +240,7 @@ class PairAccumulators {
   };
   std::vector<Acc> merged_;
   std::vector<Foreign> foreign_;
+  bool whole_used_ = false;  // the foreign buffers hold whole-buffer partial sums
 };
 
 /// Whether a sweep's threads split the particles into owned ranges (PairAccumulators) or each sum
@@ -242,6 +252,19 @@ class PairAccumulators {
 /// density and gas sums) were 3.6-8 % slower in three builds.
 template <class Acc>
 inline constexpr bool kSplitSums = sizeof(Acc) >= 96;
+/// Below this size of one whole buffer the whole buffers win for large sums too: zeroing and
+/// merging a buffer that stays in a core's cache costs less than checking each batch for members
+/// outside the range. The coarse inverse test (4,810 particles, 615 kB of solid sums) on 2 threads
+/// took 0.95 of the split's stepping time with whole buffers (3 alternated pairs), where impact3d
+/// (37k particles, 4.7 MB) takes 1.05 (the split's 0.949 above). With 2 threads both schemes
+/// give the same bits.
+inline constexpr std::size_t kWholeBufferBytes = std::size_t{1} << 20;
+/// The limit the engine applies (kWholeBufferBytes): a test sets 0 to take the owned ranges for
+/// large sums at any size, and restores it.
+inline std::size_t& whole_buffer_limit() {
+  static std::size_t limit = kWholeBufferBytes;
+  return limit;
+}
 
 /// What both engines share: the list cut into one block per thread, body(block, route, seen) run
 /// per thread (route: where the thread's sums go, seen: its counts), then the threads' foreign
@@ -258,14 +281,21 @@ PairCounts for_each_thread_block(const PairList& pairs, std::size_t n_owned, Pai
     body(Block{0, count}, acc.whole(), total);
   } else {
     std::vector<PairCounts> counts(static_cast<std::size_t>(threads));
-    if constexpr (!kSplitSums<Acc>) {
+    auto whole_buffers = [&] {
+      acc.prepare_whole();
       parallel_region(threads, [&](int t) {
         PairCounts seen;  // a local: the threads' counts share a cache line
         body(block_of(count, t, threads), acc.whole_buffer(t), seen);
         counts[static_cast<std::size_t>(t)] = seen;
       });
       parallel_for(slots, [&](std::size_t i) { acc.merge_whole(i, threads); });
+    };
+    if constexpr (!kSplitSums<Acc>) {
+      whole_buffers();
+    } else if (slots * sizeof(Acc) <= whole_buffer_limit()) {
+      whole_buffers();
     } else {
+      acc.prepare_split(threads);
       // Thread t owns the particles from the first member at its block's start (along a list grouped
       // by first member, the blocks' first members do not decrease; for any other list the ranges
       // are still disjoint, and the sums correct, with more of them foreign). Ghost slots belong to
