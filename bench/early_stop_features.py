@@ -37,8 +37,8 @@ def prefix_shape(t, y, rows):
     return features
 
 
-def loo_band(x, y):
-    """min and max leave-one-out residual of the ridge-faint least squares, or None (a run its own model)."""
+def loo_residuals(x, y):
+    """Leave-one-out residuals e_i / (1 - h_ii) of the ridge-faint least squares, or None (a run its own model)."""
     normal = x.T @ x
     normal += np.eye(x.shape[1]) * 1e-8 * np.trace(normal) / x.shape[1]
     inverse = np.linalg.inv(normal)
@@ -46,8 +46,13 @@ def loo_band(x, y):
     leverage = np.einsum('ij,jk,ik->i', x, inverse, x)
     if np.any(1 - leverage < 1e-6):
         return None
-    residual = (y - x @ weights) / (1 - leverage)
-    return residual.min(), residual.max()
+    return (y - x @ weights) / (1 - leverage)
+
+
+def loo_band(x, y):
+    """min and max leave-one-out residual of the ridge-faint least squares, or None (a run its own model)."""
+    residual = loo_residuals(x, y)
+    return None if residual is None else (residual.min(), residual.max())
 
 
 def main(paths):

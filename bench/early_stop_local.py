@@ -18,20 +18,10 @@ import sys
 
 import numpy as np
 
-from early_stop_features import prefix_shape
+from early_stop_features import loo_residuals, prefix_shape
 
 PREFIX_ROWS = (10, 20, 30)
 NEAREST = 20
-
-
-def loo_residuals(x, y):
-    """Leave-one-out residuals of the campaign's ridge-faint least squares (e_i / (1 - h_ii))."""
-    normal = x.T @ x
-    normal += np.eye(x.shape[1]) * 1e-8 * np.trace(normal) / x.shape[1]
-    inverse = np.linalg.inv(normal)
-    weights = inverse @ x.T @ y
-    leverage = np.einsum('ij,jk,ik->i', x, inverse, x)
-    return (y - x @ weights) / (1 - leverage)
 
 
 def main(paths):
@@ -61,6 +51,8 @@ def main(paths):
                 continue
             x, z = np.array(x), np.array(z)
             residual = loo_residuals(x, z)
+            if residual is None:
+                continue
             growth = x[:, 3]  # ln|dV(t) / dV(t/2)|
             widths, inside = [], 0
             for i in range(len(z)):

@@ -257,6 +257,30 @@ void Domain::refresh_ghosts(ParticleStore& store, unsigned not_read) {
   exchange(store, field_copiers(role::ghost, role::constant | not_read));
 }
 
+Domain::HaloLayout Domain::halo_layout(std::size_t n_owned, std::size_t record, bool reverse) const {
+  HaloLayout l;
+  l.send_bytes.resize(size_);
+  l.send_offset.resize(size_);
+  l.recv_bytes.resize(size_);
+  l.recv_offset.resize(size_);
+  l.first_ghost_of.resize(size_);
+  std::size_t ghosts_before = n_owned;
+  for (int r = 0; r < size_; ++r) {
+    l.first_ghost_of[r] = ghosts_before;
+    ghosts_before += recv_count_[r];
+    const bool remote = r != rank_;
+    const std::size_t to_owners = remote ? send_index_[r].size() : 0;  // records of this rank's particles
+    const std::size_t to_ghosts = remote ? static_cast<std::size_t>(recv_count_[r]) : 0;  // of its ghosts from r
+    l.send_offset[r] = static_cast<int>(l.total_send);
+    l.send_bytes[r] = static_cast<int>((reverse ? to_ghosts : to_owners) * record);
+    l.total_send += l.send_bytes[r];
+    l.recv_offset[r] = static_cast<int>(l.total_recv);
+    l.recv_bytes[r] = static_cast<int>((reverse ? to_owners : to_ghosts) * record);
+    l.total_recv += l.recv_bytes[r];
+  }
+  return l;
+}
+
 void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copiers) {
   std::size_t record = 0;
   for (const auto& c : copiers) record += c.bytes;
@@ -265,20 +289,8 @@ void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copi
   // straight from their owners, field by field; only the other ranks' records go through the
   // buffers (in a narrow periodic box the own images are most of the halo, and packing, MPI's copy
   // to itself and unpacking were three passes over them).
-  std::vector<int> send_bytes(size_), send_offset(size_), recv_bytes(size_), recv_offset(size_);
-  std::vector<std::size_t> first_ghost_of(size_);
-  std::size_t total_send = 0, total_recv = 0, ghosts_before = store.n_owned();
-  for (int r = 0; r < size_; ++r) {
-    first_ghost_of[r] = ghosts_before;
-    ghosts_before += recv_count_[r];
-    const bool remote = r != rank_;
-    send_offset[r] = static_cast<int>(total_send);
-    send_bytes[r] = remote ? static_cast<int>(send_index_[r].size() * record) : 0;
-    total_send += send_bytes[r];
-    recv_offset[r] = static_cast<int>(total_recv);
-    recv_bytes[r] = remote ? static_cast<int>(recv_count_[r] * record) : 0;
-    total_recv += recv_bytes[r];
-  }
+  const HaloLayout layout = halo_layout(store.n_owned(), record, false);
+  const auto& [send_bytes, send_offset, recv_bytes, recv_offset, first_ghost_of, total_send, total_recv] = layout;
   // Grown, never shrunk: a rebuild's records are larger than a refresh's, and growing again would
   // zero the growth at every rebuild.
   if (halo_send_.size() < total_send) halo_send_.resize(total_send);
@@ -339,20 +351,8 @@ void Domain::exchange(ParticleStore& store, const std::vector<FieldCopier>& copi
 void Domain::return_ghost_sums(std::size_t n_owned, void* sums, std::size_t bytes, void (*merge)(void*, const void*)) {
   // The halo's counts with the directions swapped: what a rank received as ghosts from rank r it
   // sends back to r, and what it sent to r comes back.
-  std::vector<int> send_bytes(size_), send_offset(size_), recv_bytes(size_), recv_offset(size_);
-  std::vector<std::size_t> first_ghost_of(size_);
-  std::size_t total_send = 0, total_recv = 0, ghosts_before = n_owned;
-  for (int r = 0; r < size_; ++r) {
-    first_ghost_of[r] = ghosts_before;
-    ghosts_before += recv_count_[r];
-    const bool remote = r != rank_;
-    send_offset[r] = static_cast<int>(total_send);
-    send_bytes[r] = remote ? static_cast<int>(recv_count_[r] * bytes) : 0;
-    total_send += send_bytes[r];
-    recv_offset[r] = static_cast<int>(total_recv);
-    recv_bytes[r] = remote ? static_cast<int>(send_index_[r].size() * bytes) : 0;
-    total_recv += recv_bytes[r];
-  }
+  const HaloLayout layout = halo_layout(n_owned, bytes, true);
+  const auto& [send_bytes, send_offset, recv_bytes, recv_offset, first_ghost_of, total_send, total_recv] = layout;
   if (return_send_.size() < total_send) return_send_.resize(total_send);
   if (return_recv_.size() < total_recv) return_recv_.resize(total_recv);
   char* slots = static_cast<char*>(sums);

@@ -219,12 +219,8 @@ void Simulation::compute_derivatives() {
     prepare_pairs(rebuild);
     record_pair_counts(sum_density(store_, listed_pairs_, kernel_));
     update_material_state(Stage::predicted);
-    if (has_solids_) {
-      domain_.update_ghosts<field::Density, field::Pressure, field::SoundSpeed, field::DeviatoricStress,
-                            field::Damage, field::Distension>(store_);
-    } else {
-      domain_.update_ghosts<field::Density, field::Pressure, field::SoundSpeed>(store_);
-    }
+    // The fields the refresh left out for this (role::after_density_sum), now summed or derived.
+    domain_.update_ghost_role(store_, role::after_density_sum, ghost_fields_not_read() & ~role::after_density_sum);
   } else {
     update_material_state(Stage::predicted);
     prepare_pairs(rebuild);

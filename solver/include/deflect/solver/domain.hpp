@@ -73,6 +73,12 @@ class Domain {
   /// Collective.
   void return_ghost_sums(std::size_t n_owned, void* sums, std::size_t bytes, void (*merge)(void*, const void*));
 
+  /// Re-sends the ghost fields with role `with_role` and none in `not_read` (same plan as
+  /// update_ghosts). Collective.
+  void update_ghost_role(ParticleStore& store, unsigned with_role, unsigned not_read = 0) {
+    exchange(store, field_copiers(with_role, not_read));
+  }
+
   double min(double local) const;
   double max(double local) const;
   double sum(double local) const;
@@ -100,6 +106,15 @@ class Domain {
             [](ParticleStore& s) -> void* { return s.get<F>().data(); }};
   }
   void exchange(ParticleStore& store, const std::vector<FieldCopier>& copiers);
+  /// The MPI_Alltoallv counts and offsets of one `record` per remote particle of the last
+  /// build_ghosts' plan: forward, each rank's send list to the ghosts; `reverse`, the ghosts back to
+  /// the ranks they came from. And where each source rank's ghosts start in the store.
+  struct HaloLayout {
+    std::vector<int> send_bytes, send_offset, recv_bytes, recv_offset;
+    std::vector<std::size_t> first_ghost_of;
+    std::size_t total_send = 0, total_recv = 0;
+  };
+  HaloLayout halo_layout(std::size_t n_owned, std::size_t record, bool reverse) const;
   /// Copiers of every field with some role of `with_role` and none of `without_role`.
   static std::vector<FieldCopier> field_copiers(unsigned with_role, unsigned without_role = 0);
   void migrate(ParticleStore& store, const std::vector<int>& destination);

@@ -206,15 +206,7 @@ class PairAccumulators {
   /// and clears those: the ghost slots, which no thread owns.
   void merge_foreign(int threads, std::size_t lo, std::size_t hi) {
     std::fill(merged_.begin() + static_cast<std::ptrdiff_t>(lo), merged_.begin() + static_cast<std::ptrdiff_t>(hi), Acc{});
-    for (int u = 0; u < threads; ++u) {
-      Foreign& f = foreign_[static_cast<std::size_t>(u)];
-      for (std::size_t r = lo; r < hi; ++r) {
-        if (f.noted[r] == 0) continue;
-        merged_[r].merge(f.sums[r]);
-        f.sums[r] = Acc{};
-        f.noted[r] = 0;
-      }
-    }
+    for (int u = 0; u < threads; ++u) take_noted(foreign_[static_cast<std::size_t>(u)], lo, hi);
   }
   /// The merged sums of every slot, for the return of the ghost slots.
   Acc* data() { return merged_.data(); }
@@ -222,14 +214,7 @@ class PairAccumulators {
   /// and clears them (thread t alone touches these places of every buffer now).
   void merge_range(int t, int threads, std::size_t lo, std::size_t hi) {
     for (int u = 0; u < threads; ++u) {
-      if (u == t) continue;
-      Foreign& f = foreign_[static_cast<std::size_t>(u)];
-      for (std::size_t r = lo; r < hi; ++r) {
-        if (f.noted[r] == 0) continue;
-        merged_[r].merge(f.sums[r]);
-        f.sums[r] = Acc{};
-        f.noted[r] = 0;
-      }
+      if (u != t) take_noted(foreign_[static_cast<std::size_t>(u)], lo, hi);
     }
   }
 
@@ -238,6 +223,15 @@ class PairAccumulators {
     std::vector<Acc> sums;
     std::vector<std::uint8_t> noted;
   };
+  /// Adds one thread's noted foreign sums of [lo, hi) to the merged ones and clears them.
+  void take_noted(Foreign& f, std::size_t lo, std::size_t hi) {
+    for (std::size_t r = lo; r < hi; ++r) {
+      if (f.noted[r] == 0) continue;
+      merged_[r].merge(f.sums[r]);
+      f.sums[r] = Acc{};
+      f.noted[r] = 0;
+    }
+  }
   std::vector<Acc> merged_;
   std::vector<Foreign> foreign_;
   bool whole_used_ = false;  // the foreign buffers hold whole-buffer partial sums
