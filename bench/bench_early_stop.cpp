@@ -9,6 +9,7 @@
 //   build/bench/bench_early_stop DB.sqlite [DB2.sqlite ...]   (BENCH_WIDENINGS=1: also widenings 0, 0.25, 1,
 //                                                             and learning from earlier scans only;
 //                                                             BENCH_VERBOSE=1: the last scan's models;
+//                                                             BENCH_RESOLVED=1: also the stricter success rule;
 //                                                             BENCH_MIN_ROWS, BENCH_MIN_RUNS, BENCH_WIDENING:
 //                                                             replay another rule than the stored config's)
 #include "deflect/campaign/config.hpp"
@@ -44,7 +45,11 @@ struct Tally {
   }
 };
 
-Tally replay(const db::Store& store, const db::CampaignRecord& record, campaign::CampaignConfig config) {
+// resolved_only: the stricter success rule that BENCH_RESOLVED replays (docs/campaign.md "Early
+// stop"): a run in the window whose ΔV∞ standard error exceeds the tolerance is undecided, not a
+// success, and only runs whose ΔV∞ is known to within the tolerance teach the forecast.
+Tally replay(const db::Store& store, const db::CampaignRecord& record, campaign::CampaignConfig config,
+             bool resolved_only = false) {
   config.early_stop.enabled = true;
   const double t_end = config.run_template.at(nlohmann::json::json_pointer(config.t_end_pointer)).get<double>();
   auto scans = store.scans(record.id);
@@ -54,11 +59,13 @@ Tally replay(const db::Store& store, const db::CampaignRecord& record, campaign:
   std::map<std::int64_t, std::optional<campaign::CalibrationRun>> lessons;
   for (const auto& run : runs) {
     judged[run.id] = campaign::judge_run(record, run, store.metrics(run.id), store.fit(run.id, "delta_v"), store.fit(run.id, "beta"));
-    const auto& j = judged[run.id];
+    auto& j = judged[run.id];
+    const bool resolved = j.delta_v.stderr_of && record.target_tolerance_m_s && *j.delta_v.stderr_of <= *record.target_tolerance_m_s;
+    if (resolved_only && j.verdict == campaign::Verdict::success && !resolved) j.verdict = campaign::Verdict::undecided;
+    const bool teaches = j.delta_v.basis == campaign::DeltaVBasis::extrapolated && (!resolved_only || resolved);
     if (run.state == db::RunState::finished)
       lessons[run.id] = campaign::calibration_run(campaign::history_from_samples(store.history(run.id)),
-                                                  j.delta_v.basis == campaign::DeltaVBasis::extrapolated ? j.delta_v.value : std::nullopt,
-                                                  config.early_stop);
+                                                  teaches ? j.delta_v.value : std::nullopt, config.early_stop);
   }
   const int lag = config.early_stop.learn_within_scan ? campaign::concurrent_runs_of(config) : 0;
   Tally tally;
@@ -120,7 +127,8 @@ int main(int argc, char** argv) {
     std::cerr << "usage: bench_early_stop DB.sqlite [DB2.sqlite ...] (campaigns run with early_stop.enabled false)\n";
     return 2;
   }
-  Tally calibrated_total, sigma_total;
+  Tally calibrated_total, sigma_total, resolved_total;
+  const bool with_resolved = std::getenv("BENCH_RESOLVED") != nullptr;
   for (int a = 1; a < argc; ++a) {
     const auto store = db::Store::open(argv[a], {.read_only = true});
     const auto record = store.only_campaign();
@@ -150,6 +158,11 @@ int main(int argc, char** argv) {
       earlier_scans_only.early_stop.learn_within_scan = false;
       replay(store, record, earlier_scans_only).print("  calibrated, earlier scans only:");
     }
+    if (with_resolved) {
+      const auto resolved = replay(store, record, config, true);
+      resolved.print("resolved successes only:");
+      resolved_total.add(resolved);
+    }
     config.early_stop.calibrated = false;
     const auto sigma = replay(store, record, config);
     sigma.print("prefix sigma only (before):");
@@ -159,6 +172,7 @@ int main(int argc, char** argv) {
     std::printf("all %d campaigns:\n", argc - 1);
     calibrated_total.print("calibrated:");
     sigma_total.print("prefix sigma only (before):");
+    if (with_resolved) resolved_total.print("resolved successes only:");
   }
   return 0;
 }
