@@ -188,9 +188,10 @@ PairCounts hydro_derivatives(ParticleStore& store, const PairList& pairs, const 
         pairs, n, sums, [&](pair::GasPairBatch& b) { pair::evaluate_gas_geometry(type, level, side, b); },
         [&](pair::GasPairBatch& b) { pair::evaluate_gas_batch(type, level, side, viscosity, b); },
         [&](const pair::GasPairBatch& b, pair::GasSums* const* receiver_i, pair::GasSums* const* receiver_j) {
-          if (exchange) {
+          if (exchange && b.count > 0) {
+            auto& records = exchange->block_of_place(b.k[0]);  // a batch lies in one thread's block
             for (std::size_t s = 0; s < b.count; ++s)
-              exchange->record(b.k[s], Vec3(-b.fx[s], -b.fy[s], -b.fz[s]), b.energy_i[s], b.energy_j[s]);
+              records.push_back({b.k[s], Vec3(-b.fx[s], -b.fy[s], -b.fz[s]), b.energy_i[s], b.energy_j[s]});
           }
           pair::scatter_gas_batch(level, b, side, receiver_i, receiver_j);
         },

@@ -31,7 +31,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <sstream>
 
@@ -42,13 +41,6 @@ namespace {
 constexpr double kNotAtSync = std::numeric_limits<double>::infinity();
 
 std::int64_t ticks_of_bin(int bin, int max_bins) { return std::int64_t{1} << (max_bins - bin); }
-
-/// Whether the eight byte flags from `flags` on are all 0 (one unaligned load).
-bool eight_flags_clear(const std::uint8_t* flags) {
-  std::uint64_t word;
-  std::memcpy(&word, flags, sizeof word);
-  return word == 0;
-}
 
 /// PairList::receiver by value: the owned count and the image table held in the object itself, so
 /// that a loop which stores bytes or ints keeps them in registers.
@@ -134,13 +126,35 @@ struct HalfState {
   }
 };
 
-/// What the pair exchange gives each owned particle at one sync point.
+/// What the pair exchange gives one owned particle at one sync point. One record per particle,
+/// not a column per quantity: the exchange adds to all of them for each member of a pair, so a
+/// member costs one or two cache lines instead of six.
+struct ImpulseSum {
+  Vec3 closing_v = Vec3::Zero(), opening_v = Vec3::Zero(), pending_v = Vec3::Zero();
+  double closing_u = 0.0, opening_u = 0.0, pending_u = 0.0;
+};
+
+/// What the pair exchange gives each owned particle at one sync point. Kept between sync points:
+/// a sub-step touches few particles, so only the records touched last time are zeroed again
+/// (every untouched record is zero), not all of them.
 struct Impulses {
-  std::vector<Vec3> closing_v, opening_v, pending_v;
-  std::vector<double> closing_u, opening_u, pending_u;
+  std::vector<ImpulseSum> sum;
   std::vector<std::uint8_t> touched;
-  std::vector<Vec3> own_a;     // a second thread's own-pair rates (the first writes the store's)
+  std::vector<Vec3> own_a;  // a second thread's own-pair rates (the first writes the store's)
   std::vector<double> own_du;
+
+  void clear(std::size_t n) {
+    if (sum.size() != n) {
+      sum.assign(n, ImpulseSum{});
+      touched.assign(n, 0);
+      return;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!touched[i]) continue;
+      sum[i] = ImpulseSum{};
+      touched[i] = 0;
+    }
+  }
 };
 
 }  // namespace
@@ -336,41 +350,29 @@ void Simulation::exchange_pair_impulses() {
   // threads change only the association of the sums (round-off), as in every pair sweep.
   auto& impulses = thread_scratch<Impulses>();
   auto& more = thread_scratch<std::vector<Impulses>>();
-  const auto& visited = pair_exchange_.visited;
-  const std::size_t pairs = visited.size();
-  const int threads = threads_for(pairs, 8192);
+  // The sweep's threads recorded the visited pairs by block of the list; thread t takes block t,
+  // so the sums are formed in the order and association they always were.
+  if (pair_exchange_.block_count() == 0) pair_exchange_.prepare(0);  // no sweep yet: nothing exchanged
+  const int threads = pair_exchange_.block_count();
   if (more.size() + 1 < static_cast<std::size_t>(threads)) more.resize(static_cast<std::size_t>(threads) - 1);
   parallel_region(threads, [&](int t) {
     Impulses& mine = t == 0 ? impulses : more[static_cast<std::size_t>(t) - 1];
-    mine.closing_v.assign(n, Vec3::Zero());
-    mine.opening_v.assign(n, Vec3::Zero());
-    mine.closing_u.assign(n, 0.0);
-    mine.opening_u.assign(n, 0.0);
-    mine.pending_v.assign(n, Vec3::Zero());
-    mine.pending_u.assign(n, 0.0);
-    mine.touched.assign(n, 0);
+    mine.clear(n);
     if (t > 0) {
       mine.own_a.assign(n, Vec3::Zero());
       mine.own_du.assign(n, 0.0);
     }
-    // At a sub-step only a few pairs were evaluated, so the unvisited ones are skipped eight flags
-    // at a time. The columns are held as raw pointers: through the vectors the compiler reloads
-    // every base address after each store, since a double store might alias them.
-    const std::uint8_t* const was_visited = visited.data();
+    // The columns are held as raw pointers: through the vectors the compiler reloads every base
+    // address after each store, since a double store might alias them.
     const std::uint32_t* const first = listed_pairs_.first.data();
     const std::uint32_t* const second = listed_pairs_.second.data();
     const double* const mass = m.data();
     const double* const close_half = closing_half.data();
     const double* const open_half = opening_half.data();
-    const Vec3* const force = pair_exchange_.force.data();
-    const double* const energy_i = pair_exchange_.energy_i.data();
-    const double* const energy_j = pair_exchange_.energy_j.data();
-    Vec3* const closing_v = mine.closing_v.data();
-    Vec3* const opening_v = mine.opening_v.data();
-    Vec3* const pending_v = mine.pending_v.data();
-    double* const closing_u = mine.closing_u.data();
-    double* const opening_u = mine.opening_u.data();
-    double* const pending_u = mine.pending_u.data();
+    const std::vector<PairExchange::Record>& records = pair_exchange_.blocks[static_cast<std::size_t>(t)].records;
+    const PairExchange::Record* const record = records.data();
+    const std::size_t visited = records.size();
+    ImpulseSum* const sum = mine.sum.data();
     std::uint8_t* const touched = mine.touched.data();
     Vec3* const own_acceleration = t == 0 ? own_a.data() : mine.own_a.data();
     double* const own_energy_rate = t == 0 ? own_du.data() : mine.own_du.data();
@@ -378,49 +380,45 @@ void Simulation::exchange_pair_impulses() {
     // reaches through a reference.
     const std::size_t owned = n;
     const Receivers receiver(listed_pairs_, owned);
-    const Block block = block_of(pairs, t, threads);
-    const std::size_t end = block.end;
-    for (std::size_t k = block.begin; k < end; ++k) {
-      if ((k & 7) == 0) {
-        while (k + 8 <= end && eight_flags_clear(was_visited + k)) k += 8;
-        if (k >= end) break;
-      }
-      if (!was_visited[k]) continue;
+    for (std::size_t r = 0; r < visited; ++r) {
+      const std::size_t k = record[r].k;
       const std::uint32_t i = first[k], j = second[k];
       const std::uint32_t ri = receiver(i), rj = receiver(j);
       // The pair's half steps are those of its finer member: the smaller of the two (infinite for
       // a member not at this sync point; at least one member is).
       const double w_close = std::min(close_half[i], close_half[j]);
       const double w_open = std::min(open_half[i], open_half[j]);
-      const Vec3 f = force[k];
+      const Vec3 f = record[r].force;
       if (ri < owned) {
-        const double m_j = mass[j], e_i = energy_i[k];
-        closing_v[ri] += (m_j * w_close) * f;
-        opening_v[ri] += (m_j * w_open) * f;
-        closing_u[ri] += m_j * w_close * e_i;
-        opening_u[ri] += m_j * w_open * e_i;
+        const double m_j = mass[j], e_i = record[r].energy_i;
+        ImpulseSum& to = sum[ri];
+        to.closing_v += (m_j * w_close) * f;
+        to.opening_v += (m_j * w_open) * f;
+        to.closing_u += m_j * w_close * e_i;
+        to.opening_u += m_j * w_open * e_i;
         touched[ri] = 1;
         if (open_half[i] <= open_half[j]) {  // i integrates this pair over its next step
           own_acceleration[ri] += m_j * f;
           own_energy_rate[ri] += m_j * e_i;
         } else {
-          pending_v[ri] += (m_j * w_open) * f;
-          pending_u[ri] += m_j * w_open * e_i;
+          to.pending_v += (m_j * w_open) * f;
+          to.pending_u += m_j * w_open * e_i;
         }
       }
       if (rj < owned) {
-        const double m_i = mass[i], e_j = energy_j[k];
-        closing_v[rj] -= (m_i * w_close) * f;
-        opening_v[rj] -= (m_i * w_open) * f;
-        closing_u[rj] += m_i * w_close * e_j;
-        opening_u[rj] += m_i * w_open * e_j;
+        const double m_i = mass[i], e_j = record[r].energy_j;
+        ImpulseSum& to = sum[rj];
+        to.closing_v -= (m_i * w_close) * f;
+        to.opening_v -= (m_i * w_open) * f;
+        to.closing_u += m_i * w_close * e_j;
+        to.opening_u += m_i * w_open * e_j;
         touched[rj] = 1;
         if (open_half[j] <= open_half[i]) {
           own_acceleration[rj] -= m_i * f;
           own_energy_rate[rj] += m_i * e_j;
         } else {
-          pending_v[rj] -= (m_i * w_open) * f;
-          pending_u[rj] += m_i * w_open * e_j;
+          to.pending_v -= (m_i * w_open) * f;
+          to.pending_u += m_i * w_open * e_j;
         }
       }
     }
@@ -430,12 +428,14 @@ void Simulation::exchange_pair_impulses() {
       for (int t = 1; t < threads; ++t) {
         const Impulses& other = more[static_cast<std::size_t>(t) - 1];
         if (!other.touched[i]) continue;
-        impulses.closing_v[i] += other.closing_v[i];
-        impulses.opening_v[i] += other.opening_v[i];
-        impulses.closing_u[i] += other.closing_u[i];
-        impulses.opening_u[i] += other.opening_u[i];
-        impulses.pending_v[i] += other.pending_v[i];
-        impulses.pending_u[i] += other.pending_u[i];
+        ImpulseSum& to = impulses.sum[i];
+        const ImpulseSum& from = other.sum[i];
+        to.closing_v += from.closing_v;
+        to.opening_v += from.opening_v;
+        to.closing_u += from.closing_u;
+        to.opening_u += from.opening_u;
+        to.pending_v += from.pending_v;
+        to.pending_u += from.pending_u;
         impulses.touched[i] = 1;
         own_a[i] += other.own_a[i];
         own_du[i] += other.own_du[i];
@@ -448,8 +448,8 @@ void Simulation::exchange_pair_impulses() {
   auto& pending_u = store_.get<field::PendingEnergy>();
   parallel_for(n, [&](std::size_t i) {
     if (!impulses.touched[i]) return;
-    pending_v[i] = impulses.pending_v[i];
-    pending_u[i] = impulses.pending_u[i];
+    pending_v[i] = impulses.sum[i].pending_v;
+    pending_u[i] = impulses.sum[i].pending_u;
   });
 }
 
@@ -472,8 +472,8 @@ void Simulation::open_first_base_step() {
   auto& v_half = store_.get<field::VelocityHalf>();
   auto& u_half = store_.get<field::SpecificEnergyHalf>();
   parallel_for(n, [&](std::size_t i) {
-    v_half[i] += impulses.opening_v[i];
-    u_half[i] += impulses.opening_u[i];
+    v_half[i] += impulses.sum[i].opening_v;
+    u_half[i] += impulses.sum[i].opening_u;
     half.kick(i, opening_half[i]);
   });
   dt_ = base_dt_;
@@ -547,8 +547,8 @@ void Simulation::step_binned() {
     const auto& impulses = thread_scratch<Impulses>();
     // Close: the pair impulses for everyone, the own kick of the particles at the sync point.
     parallel_for(n, [&](std::size_t i) {
-      v_half[i] += impulses.closing_v[i];
-      u_half[i] += impulses.closing_u[i];
+      v_half[i] += impulses.sum[i].closing_v;
+      u_half[i] += impulses.sum[i].closing_u;
       if (!active_[i]) return;
       half.kick(i, closing_half[i]);
       half.predict(i, 0.0, true);
@@ -557,8 +557,8 @@ void Simulation::step_binned() {
     check_state();
     // Open the next steps.
     parallel_for(n, [&](std::size_t i) {
-      v_half[i] += impulses.opening_v[i];
-      u_half[i] += impulses.opening_u[i];
+      v_half[i] += impulses.sum[i].opening_v;
+      u_half[i] += impulses.sum[i].opening_u;
       if (active_[i]) half.kick(i, opening_half[i]);
     });
     ++statistics_.substeps;

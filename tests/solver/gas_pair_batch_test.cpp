@@ -188,14 +188,15 @@ TEST_CASE("batched gas sweeps equal the scalar sweeps bit for bit (ghosts, self-
         differing += !same;
       }
       std::size_t exchange_differing = 0, visited = 0;
-      REQUIRE(exchange_b.visited.size() == exchange_s.visited.size());
-      for (std::size_t k = 0; k < exchange_b.visited.size(); ++k) {
-        if (exchange_b.visited[k] != exchange_s.visited[k]) ++exchange_differing;
-        if (!exchange_b.visited[k]) continue;
+      // The same pairs recorded, in list order, with the same bits.
+      const auto records_b = exchange_b.in_list_order(), records_s = exchange_s.in_list_order();
+      REQUIRE(records_b.size() == records_s.size());
+      for (std::size_t r = 0; r < records_b.size(); ++r) {
+        const auto &b = records_b[r], &s = records_s[r];
         ++visited;
-        bool same = same_bits(exchange_b.energy_i[k], exchange_s.energy_i[k]) &&
-                    same_bits(exchange_b.energy_j[k], exchange_s.energy_j[k]);
-        for (int a = 0; a < 3; ++a) same = same && same_bits(exchange_b.force[k][a], exchange_s.force[k][a]);
+        if (r > 0 && !(records_b[r - 1].k < b.k)) ++exchange_differing;
+        bool same = b.k == s.k && same_bits(b.energy_i, s.energy_i) && same_bits(b.energy_j, s.energy_j);
+        for (int a = 0; a < 3; ++a) same = same && same_bits(b.force[a], s.force[a]);
         exchange_differing += !same;
       }
       std::cout << "batched vs scalar gas sweeps (h x " << h_scale << ", " << pairs.size() / n << " listed pairs per particle, "

@@ -149,10 +149,10 @@ PairCounts solid_sweep_batched(ParticleStore& store, const PairList& pairs, cons
         pair::evaluate_solid_batch(W::type, level, side, numerics.viscosity, any_damage, batch);
       },
       [&](const pair::SolidPairBatch& b, Sum* const* receiver_i, Sum* const* receiver_j) {
-        if (exchange) {
-          for (std::size_t s = 0; s < b.count; ++s) {
-            exchange->record(b.k[s], Vec3(b.fx[s], b.fy[s], b.fz[s]), -b.energy_i[s], -b.energy_j[s]);
-          }
+        if (exchange && b.count > 0) {
+          auto& records = exchange->block_of_place(b.k[0]);  // a batch lies in one thread's block
+          for (std::size_t s = 0; s < b.count; ++s)
+            records.push_back({b.k[s], Vec3(b.fx[s], b.fy[s], b.fz[s]), -b.energy_i[s], -b.energy_j[s]});
         }
         pair::scatter_solid_batch(level, b, side, receiver_i, receiver_j);
       },

@@ -61,25 +61,52 @@ struct ActiveParticles {
   bool operator()(std::size_t i) const { return flag == nullptr || flag[i] != 0; }
 };
 
-/// The momentum and energy each visited pair exchanges, by its place in the list, for integrators
-/// that apply a pair's impulse to both members at once (time bins): a_i += m_j force,
-/// a_j -= m_i force, du_i += m_j energy_i, du_j += m_i energy_j. Each thread writes the places of
-/// its own block of the list, so the record does not depend on the thread count.
+/// The momentum and energy each visited pair exchanges, for integrators that apply a pair's impulse
+/// to both members at once (time bins): a_i += m_j force, a_j -= m_i force, du_i += m_j energy_i,
+/// du_j += m_i energy_j. Only the visited pairs are recorded, one record each with its place k in
+/// the list, in the order of the list: a sub-step visits a few per cent of the pairs, and a record
+/// per listed pair (the earlier form: 40 bytes and a flag each, 5 million pairs on the 25 cm
+/// ladder rung) made every sub-step clear the flags and the exchange scan them and gather the
+/// visited ones from 200 MB. The records are kept per block of the list, the blocks a sweep's
+/// threads take (block_of with threads_for(pairs, 8192), as for_each_thread_block splits), so each
+/// thread appends to its own block and the record does not depend on the thread count.
 struct PairExchange {
-  std::vector<Vec3> force;
-  std::vector<double> energy_i, energy_j;
-  std::vector<std::uint8_t> visited;  // 1 where the last sweep evaluated the pair
+  struct Record {
+    std::size_t k;  // the pair's place in the list
+    Vec3 force;
+    double energy_i, energy_j;
+  };
+  struct alignas(64) BlockRecords {  // a cache line apart: each thread appends to its own
+    std::vector<Record> records;
+  };
+  std::vector<BlockRecords> blocks;
+  std::vector<std::size_t> block_begin;  // the first place of each block
+  std::size_t listed = 0;                // the list's size at the last sweep
+
   void prepare(std::size_t pairs) {
-    force.resize(pairs);
-    energy_i.resize(pairs);
-    energy_j.resize(pairs);
-    visited.assign(pairs, 0);
+    listed = pairs;
+    const int threads = threads_for(pairs, 8192);
+    if (blocks.size() < static_cast<std::size_t>(threads)) blocks.resize(static_cast<std::size_t>(threads));
+    block_begin.resize(static_cast<std::size_t>(threads));
+    for (int t = 0; t < threads; ++t) {
+      blocks[static_cast<std::size_t>(t)].records.clear();
+      block_begin[static_cast<std::size_t>(t)] = block_of(pairs, t, threads).begin;
+    }
   }
-  void record(std::size_t k, const Vec3& f, double e_i, double e_j) {
-    force[k] = f;
-    energy_i[k] = e_i;
-    energy_j[k] = e_j;
-    visited[k] = 1;
+  [[nodiscard]] int block_count() const { return static_cast<int>(block_begin.size()); }
+  /// The records of the block that holds place k: a caller finds it once for a run of places of
+  /// one block (a batch) and appends to it in list order.
+  [[nodiscard]] std::vector<Record>& block_of_place(std::size_t k) {
+    std::size_t b = block_begin.size() - 1;
+    while (b > 0 && k < block_begin[b]) --b;
+    return blocks[b].records;
+  }
+  void record(std::size_t k, const Vec3& f, double e_i, double e_j) { block_of_place(k).push_back({k, f, e_i, e_j}); }
+  /// Every record, in list order (the blocks one after the other).
+  [[nodiscard]] std::vector<Record> in_list_order() const {
+    std::vector<Record> all;
+    for (std::size_t b = 0; b < block_begin.size(); ++b) all.insert(all.end(), blocks[b].records.begin(), blocks[b].records.end());
+    return all;
   }
 };
 
