@@ -64,10 +64,10 @@ struct ActiveParticles {
 /// The momentum and energy each visited pair exchanges, for integrators that apply a pair's impulse
 /// to both members at once (time bins): a_i += m_j force, a_j -= m_i force, du_i += m_j energy_i,
 /// du_j += m_i energy_j. Only the visited pairs are recorded, one record each with its place k in
-/// the list, in the order of the list: a sub-step visits a few per cent of the pairs, and a record
-/// per listed pair (the earlier form: 40 bytes and a flag each, 5 million pairs on the 25 cm
-/// ladder rung) made every sub-step clear the flags and the exchange scan them and gather the
-/// visited ones from 200 MB. The records are kept per block of the list, the blocks a sweep's
+/// the list, in the order of the list: a sub-step visits a few per cent of the pairs, and a slot
+/// per listed pair (5 million on the 25 cm ladder rung, 200 MB) would have every sub-step clear
+/// and scan them all and gather the visited few from far apart. The records are kept per block of
+/// the list, the blocks a sweep's
 /// threads take (block_of with threads_for(pairs, 8192), as for_each_thread_block splits), so each
 /// thread appends to its own block and the record does not depend on the thread count.
 struct PairExchange {
@@ -81,10 +81,8 @@ struct PairExchange {
   };
   std::vector<BlockRecords> blocks;
   std::vector<std::size_t> block_begin;  // the first place of each block
-  std::size_t listed = 0;                // the list's size at the last sweep
 
   void prepare(std::size_t pairs) {
-    listed = pairs;
     const int threads = threads_for(pairs, 8192);
     if (blocks.size() < static_cast<std::size_t>(threads)) blocks.resize(static_cast<std::size_t>(threads));
     block_begin.resize(static_cast<std::size_t>(threads));
