@@ -27,7 +27,7 @@ import sys
 
 import numpy as np
 
-from early_stop_features import loo_residuals, prefix_shape
+from early_stop_features import loo_residuals, run_history, teaching_shape
 
 PREFIX_ROWS = (10, 20, 30)
 LABELS = ('chosen', 'exp', 'gauss', 'averaged')
@@ -59,10 +59,7 @@ def main(csv_path):
     for path, runs in by_database.items():
         con = sqlite3.connect(f'file:{path}?mode=ro', uri=True)
         target, tolerance = con.execute('SELECT target_delta_v_m_s, target_tolerance_m_s FROM campaigns LIMIT 1').fetchone()
-        histories = {}
-        for run_id, _ in runs:
-            rows = con.execute('SELECT time_s, delta_v_m_s FROM history WHERE run_id = ? ORDER BY time_s', (run_id,)).fetchall()
-            histories[run_id] = ([r[0] for r in rows], [r[1] for r in rows])
+        histories = {run_id: run_history(con, run_id) for run_id, _ in runs}
         for label in LABELS:
             for _, values in runs:
                 chosen, other = values['chosen'], values[label]
@@ -77,9 +74,7 @@ def main(csv_path):
                 for run_id, values in runs:
                     t, y = histories[run_id]
                     final = values[label]
-                    if final is None or len(t) <= rows or final * y[rows - 1] <= 0:
-                        continue
-                    shape = prefix_shape(t, y, rows)
+                    shape = None if final is None else teaching_shape(t, y, rows, final)
                     if shape is None:
                         continue
                     x.append(shape)

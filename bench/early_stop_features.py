@@ -37,6 +37,21 @@ def prefix_shape(t, y, rows):
     return features
 
 
+def run_history(con, run_id):
+    """A run's history as (times [s], dV [m/s]) lists, in time order."""
+    rows = con.execute('SELECT time_s, delta_v_m_s FROM history WHERE run_id = ? ORDER BY time_s', (run_id,)).fetchall()
+    return [r[0] for r in rows], [r[1] for r in rows]
+
+
+def teaching_shape(t, y, rows, final):
+    """The shape of a run's `rows`-row prefix as a teaching case for its final dV_inf `final`: None where
+    the history is not longer than the prefix, the prefix has no shape, or it has the other sign."""
+    if len(t) <= rows:
+        return None
+    shape = prefix_shape(t, y, rows)
+    return None if shape is None or final * y[rows - 1] <= 0 else shape
+
+
 def loo_residuals(x, y):
     """Leave-one-out residuals e_i / (1 - h_ii) of the ridge-faint least squares, or None (a run its own model)."""
     normal = x.T @ x
@@ -64,19 +79,13 @@ def main(paths):
             f"SELECT r.id, {columns}, m.delta_v_inf_m_s FROM runs r JOIN metrics m ON m.run_id = r.id "
             "JOIN fits f ON f.run_id = r.id AND f.quantity = 'delta_v' "
             "WHERE r.state = 'finished' AND f.trustworthy = 1 AND r.rerun_of IS NULL").fetchall()
-        histories = []
-        for run in runs:
-            rows = con.execute('SELECT time_s, delta_v_m_s FROM history WHERE run_id = ? ORDER BY time_s',
-                               (run[0],)).fetchall()
-            histories.append((run[1:-1], run[-1], [r[0] for r in rows], [r[1] for r in rows]))
+        histories = [(run[1:-1], run[-1], *run_history(con, run[0])) for run in runs]
         print(f'{path}: {len(histories)} finished runs with a trustworthy dV_inf')
         for rows in PREFIX_ROWS:
             shapes, params, target = [], [], []
             for p, final, t, y in histories:
-                if len(t) <= rows:
-                    continue
-                s = prefix_shape(t, y, rows)
-                if s is None or final * y[rows - 1] <= 0:
+                s = teaching_shape(t, y, rows, final)
+                if s is None:
                     continue
                 shapes.append(s)
                 params.append([math.log10(abs(v)) for v in p[:6]] + [p[6]])

@@ -24,7 +24,7 @@ import sys
 
 import numpy as np
 
-from early_stop_features import loo_band, prefix_shape
+from early_stop_features import loo_band, run_history, teaching_shape
 
 PREFIX_ROWS = (10, 20, 30, 40)
 
@@ -45,22 +45,18 @@ def main(paths):
             "WHERE r.state = 'finished' AND f.trustworthy = 1 AND r.rerun_of IS NULL").fetchall()
         histories, unresolved, barely = [], 0, 0
         for run_id, final, stderr, coefficients, t_max in runs:
-            rows = con.execute('SELECT time_s, delta_v_m_s FROM history WHERE run_id = ? ORDER BY time_s',
-                               (run_id,)).fetchall()
             resolved = stderr <= tolerance
             unresolved += not resolved
             barely += json.loads(coefficients)[1] * t_max < 1.5
-            histories.append((final, resolved, [r[0] for r in rows], [r[1] for r in rows]))
+            histories.append((final, resolved, *run_history(con, run_id)))
         print(f'{path}: {len(histories)} finished runs with a trustworthy dV_inf; {unresolved} of them with a '
               f'standard error above the window half-width {tolerance:.3g} m/s; {barely} whose fit covers '
               f'C2 t_max < 1.5 e-folding times')
         for rows in PREFIX_ROWS:
             data = {name: ([], []) for name in widths}
             for final, resolved, t, y in histories:
-                if len(t) <= rows:
-                    continue
-                shape = prefix_shape(t, y, rows)
-                if shape is None or final * y[rows - 1] <= 0 or y[-1] * y[rows - 1] <= 0:
+                shape = teaching_shape(t, y, rows, final)
+                if shape is None or y[-1] * y[rows - 1] <= 0:
                     continue
                 for name, value, keep in (('dV_inf', final, True), ('dV(t_end)', y[-1], True),
                                           ('dV_inf, resolved', final, resolved)):

@@ -18,7 +18,7 @@ import sys
 
 import numpy as np
 
-from early_stop_features import loo_residuals, prefix_shape
+from early_stop_features import loo_residuals, run_history, teaching_shape
 
 PREFIX_ROWS = (10, 20, 30)
 NEAREST = 20
@@ -32,18 +32,12 @@ def main(paths):
             "SELECT r.id, m.delta_v_inf_m_s FROM runs r JOIN metrics m ON m.run_id = r.id "
             "JOIN fits f ON f.run_id = r.id AND f.quantity = 'delta_v' "
             "WHERE r.state = 'finished' AND f.trustworthy = 1 AND r.rerun_of IS NULL").fetchall()
-        histories = []
-        for run_id, final in runs:
-            rows = con.execute('SELECT time_s, delta_v_m_s FROM history WHERE run_id = ? ORDER BY time_s',
-                               (run_id,)).fetchall()
-            histories.append((final, [r[0] for r in rows], [r[1] for r in rows]))
+        histories = [(final, *run_history(con, run_id)) for run_id, final in runs]
         for rows in PREFIX_ROWS:
             x, z = [], []
             for final, t, y in histories:
-                if len(t) <= rows:
-                    continue
-                shape = prefix_shape(t, y, rows)
-                if shape is None or final * y[rows - 1] <= 0:
+                shape = teaching_shape(t, y, rows, final)
+                if shape is None:
                     continue
                 x.append(shape)
                 z.append(math.log(abs(final)))

@@ -21,6 +21,8 @@ import sys
 
 import numpy as np
 
+from early_stop_features import run_history
+
 HALF_WIDTHS = (0.0, 0.03, 0.05, 0.10, 0.20)
 MIN_ROWS = 10  # the demo's early_stop.min_rows: the first prefix a verdict may come at
 
@@ -39,7 +41,7 @@ def misses(con):
         size = abs(delta_v_inf)
         if low <= size <= high:
             continue
-        times = [t for (t,) in con.execute('SELECT time_s FROM history WHERE run_id = ? ORDER BY time_s', (run_id,))]
+        times, _ = run_history(con, run_id)
         if len(times) <= MIN_ROWS:
             continue
         beyond = math.log(low / size) if size < low else math.log(size / high)

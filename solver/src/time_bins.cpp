@@ -126,9 +126,8 @@ struct HalfState {
   }
 };
 
-/// What the pair exchange gives one owned particle at one sync point. One record per particle,
-/// not a column per quantity: the exchange adds to all of them for each member of a pair, so a
-/// member costs one or two cache lines instead of six.
+/// What the pair exchange gives one owned particle at one sync point: the exchange adds to all of
+/// them together for each member of a pair.
 struct ImpulseSum {
   Vec3 closing_v = Vec3::Zero(), opening_v = Vec3::Zero(), pending_v = Vec3::Zero();
   double closing_u = 0.0, opening_u = 0.0, pending_u = 0.0;
@@ -352,7 +351,6 @@ void Simulation::exchange_pair_impulses() {
   auto& more = thread_scratch<std::vector<Impulses>>();
   // The sweep's threads recorded the visited pairs by block of the list; thread t takes block t,
   // so the sums are formed in the order and association they always were.
-  if (pair_exchange_.block_count() == 0) pair_exchange_.prepare(0);  // no sweep yet: nothing exchanged
   const int threads = pair_exchange_.block_count();
   if (more.size() + 1 < static_cast<std::size_t>(threads)) more.resize(static_cast<std::size_t>(threads) - 1);
   parallel_region(threads, [&](int t) {

@@ -79,8 +79,9 @@ struct PairExchange {
   struct alignas(64) BlockRecords {  // a cache line apart: each thread appends to its own
     std::vector<Record> records;
   };
-  std::vector<BlockRecords> blocks;
-  std::vector<std::size_t> block_begin;  // the first place of each block
+  // Before any sweep: one empty block (nothing exchanged).
+  std::vector<BlockRecords> blocks = std::vector<BlockRecords>(1);
+  std::vector<std::size_t> block_begin = {0};  // the first place of each block
 
   void prepare(std::size_t pairs) {
     const int threads = threads_for(pairs, 8192);
